@@ -1,0 +1,77 @@
+"""Solver speed for issue 2: ours vs a scipy.sparse CSR loop in one process, plus whole-job time.
+
+Run:  python benchmarks/solver_speed.py [--n 41] [--steps 8000]
+Prints: solve time of our Euler stepping and of the same stepping with scipy's CSR product
+(u = u + dt (A @ u + b)), their ratio, the operator's build time, the warm-cache wall time of the
+`sphstudy run` process, and particle-neighbour interactions per second.
+"""
+import argparse
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+import sphstudy
+from sphstudy.integrators import integrate, warm_up
+from sphstudy.solver import build
+
+
+def best_of(repeats, fn):
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--n", type=int, default=41)
+    p.add_argument("--steps", type=int, default=8000)
+    p.add_argument("--repeats", type=int, default=3)
+    args = p.parse_args()
+    dt = 0.001
+    case = sphstudy.Case(n=args.n, t_end=args.steps * dt)
+    lat, ghosts, op, build_seconds = build(case)
+    u0 = np.full(op.A.shape[0], case.Ti)
+    warm_up("euler", op, u0, dt)
+    ours = best_of(args.repeats, lambda: integrate("euler", op, u0, dt, [args.steps]))
+
+    def scipy_loop():
+        u = u0.copy()
+        for _ in range(args.steps):
+            u = u + dt * (op.A @ u + op.b)
+        return u
+
+    baseline = best_of(args.repeats, scipy_loop)
+    difference = np.abs(scipy_loop() - integrate("euler", op, u0, dt, [args.steps])[-1]).max()
+    build_best = best_of(args.repeats, lambda: build(case))
+
+    with tempfile.TemporaryDirectory() as folder:
+        command = ["sphstudy", "run", "--n", str(args.n), "--t-end", str(args.steps * dt), "-q",
+                   "-o", os.path.join(folder, "case.nc")]
+        subprocess.run(command, check=True)  # warms the cache
+        job = best_of(args.repeats, lambda: subprocess.run(command, check=True))
+
+    interactions = op.A.nnz * args.steps
+    print(f"machine: {platform.node()} {platform.machine()} {platform.processor() or ''}, "
+          f"{os.cpu_count()} cores, Python {platform.python_version()}, numba single thread")
+    print(f"case: n = {args.n} ({op.A.shape[0]} interior particles, {op.A.nnz} nonzeros = "
+          f"particle-neighbour pairs incl. self), {args.steps} Euler steps")
+    print(f"ours (stencil + CSR, numba):  {ours:.4f} s")
+    print(f"scipy.sparse CSR loop:        {baseline:.4f} s   ratio ours/scipy = {ours / baseline:.3f}"
+          f" (max |difference| {difference:.2e} degC)")
+    print(f"operator build (search + assembly + split): {build_best:.4f} s")
+    print(f"whole `sphstudy run` process, warm cache: {job:.3f} s")
+    print(f"interactions per second: ours {interactions / ours:.3g}, scipy {interactions / baseline:.3g}")
+    print(f"bytes moved per step (ours, lower bound): ~{8 * (3 * op.A.shape[0]):.3g} for the stencil part"
+          f" + 20 per CSR nonzero; flops per step {2 * op.A.nnz:.3g}")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,193 @@
+"""``Case``: the validated, immutable description of one run, and its canonical file name.
+
+Every parameter is checked when a Case is made; a bad one raises ``CaseError`` naming the
+parameter, the value and what is allowed. Units follow SPEC: cm, s, degree_Celsius, cm2 s-1.
+"""
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .integrators import INTEGRATORS
+from .kernels import KERNELS
+from .operator import LAPLACIANS
+from .scenes import SCENES
+
+# The paper's output times (s); with times=None a case reports those up to t_end, and t_end.
+PAPER_TIMES = (1.0, 4.0, 8.0)
+# Output times and t_end must be whole multiples of dt within this fraction of dt (SPEC).
+STEP_TOLERANCE = 1e-9
+# Upper bound on h/dx: beyond it a particle has over 800 neighbours; no study needs that.
+MAX_H_OVER_DX = 8.0
+
+
+class CaseError(ValueError):
+    """A case parameter outside its allowed range."""
+
+
+def canonical(value):
+    """The one text form of a parameter value used in file names and wildcards.
+
+    Floats use the shortest decimal that round-trips (1.28, 0.001, 10), booleans 0/1, tuples
+    their items joined by '-'. It is injective: two different values never share a text.
+    """
+    if isinstance(value, (bool, np.bool_)):
+        return str(int(value))
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):
+        return np.format_float_positional(float(value), trim="-")
+    if isinstance(value, tuple):
+        return "-".join(canonical(v) for v in value)
+    return str(value)
+
+
+# Units of the parameters (netCDF `units` attributes, CLI help).
+UNITS = {
+    "h_over_dx": "1", "dt": "s", "t_end": "s", "times": "s", "L": "cm", "H": "cm",
+    "alpha": "cm2 s-1", "Ti": "degree_Celsius", "Tb": "degree_Celsius",
+}
+
+
+@dataclass(frozen=True)
+class Case:
+    """One run of the study. Defaults: the paper's optimum, 41 x 41 particles, Euler, dt = 1 ms."""
+
+    scene: str = "plate"
+    n: int = 41
+    h_over_dx: float = 1.28
+    ghost: bool = True
+    kernel: str = "cubic_spline"
+    laplacian: str = "brookshaw"
+    integrator: str = "euler"
+    dt: float = 0.001
+    t_end: float = 8.0
+    times: tuple = None
+    L: float = 10.0
+    H: float = 10.0
+    alpha: float = 1.0
+    Ti: float = 100.0
+    Tb: float = 0.0
+
+    def __post_init__(self):
+        _choice("scene", self.scene, SCENES)
+        _choice("kernel", self.kernel, KERNELS)
+        _choice("laplacian", self.laplacian, LAPLACIANS)
+        _choice("integrator", self.integrator, INTEGRATORS)
+        if isinstance(self.n, bool) or not isinstance(self.n, (int, np.integer)) or self.n < 3:
+            raise CaseError(f"n = {self.n!r}: must be a whole number >= 3 (particles along x)")
+        object.__setattr__(self, "n", int(self.n))
+        if self.ghost not in (True, False):
+            raise CaseError(f"ghost = {self.ghost!r}: must be true or false (or 1 / 0)")
+        object.__setattr__(self, "ghost", bool(self.ghost))
+        for name in ("h_over_dx", "dt", "t_end", "L", "H", "alpha"):
+            _set_float(self, name, positive=True)
+        for name in ("Ti", "Tb"):
+            _set_float(self, name, positive=False)
+        if self.h_over_dx > MAX_H_OVER_DX:
+            raise CaseError(f"h_over_dx = {self.h_over_dx!r}: allowed range is (0, {MAX_H_OVER_DX:g}]")
+        rows = self.H / self.dx
+        if abs(rows - round(rows)) > 1e-9 * rows or round(rows) < 2:
+            raise CaseError(
+                f"H = {self.H!r} cm: must be a whole multiple (>= 2) of dx = L/(n-1) = {self.dx!r} cm"
+            )
+        _check_step_multiple("t_end", self.t_end, self.dt)
+        object.__setattr__(self, "times", self._output_times())
+
+    def _output_times(self):
+        if self.times is None:
+            times = [t for t in PAPER_TIMES if t < self.t_end] + [self.t_end]
+        else:
+            try:
+                times = [float(t) for t in np.atleast_1d(self.times)]
+            except (TypeError, ValueError):
+                raise CaseError(f"times = {self.times!r}: must be a list of numbers (s)") from None
+        for t in times:
+            if not (math.isfinite(t) and 0.0 < t <= self.t_end):
+                raise CaseError(f"times: {t!r} s is outside (0, t_end = {self.t_end!r} s]")
+            _check_step_multiple("times", t, self.dt)
+        times = sorted(set(times) | {self.t_end})
+        return tuple(times)
+
+    @property
+    def dx(self):
+        """Particle spacing (cm)."""
+        return self.L / (self.n - 1)
+
+    @property
+    def h(self):
+        """Smoothing length (cm)."""
+        return self.h_over_dx * self.dx
+
+    @property
+    def ny(self):
+        """Particles along y."""
+        return int(round(self.H / self.dx)) + 1
+
+    @property
+    def out_steps(self):
+        """Step numbers of the output times."""
+        return np.array([int(round(t / self.dt)) for t in self.times], dtype=np.int64)
+
+    def replace(self, **changes):
+        """A new validated Case with some parameters changed."""
+        return dataclasses.replace(self, **changes)
+
+    def parameters(self):
+        """The parameters as a plain dict (times as a tuple of floats)."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
+    def name(self):
+        """Canonical file stem: the scene, the study axes n / h / ghost, then every parameter that
+        differs from its default as ``<name><value>``. One case, one name; adding a parameter with a
+        default leaves the names of existing cases unchanged."""
+        parts = [self.scene, f"n{self.n}", f"h{canonical(self.h_over_dx)}", f"ghost{int(self.ghost)}"]
+        default = Case(scene=self.scene)
+        for f in dataclasses.fields(self):
+            if f.name in ("scene", "n", "h_over_dx", "ghost"):
+                continue
+            value = getattr(self, f.name)
+            usual = self.replace(times=None).times if f.name == "times" else getattr(default, f.name)
+            if value != usual:
+                separator = "-" if isinstance(value, str) else ""
+                parts.append(f"{f.name}{separator}{canonical(value)}")
+        return "_".join(parts)
+
+    def cli_args(self):
+        """The ``sphstudy run`` options that reproduce this case."""
+        args = []
+        for name, value in self.parameters().items():
+            option = "--" + name.replace("_", "-")
+            if isinstance(value, bool):
+                args.append(option if value else "--no-" + name.replace("_", "-"))
+            elif isinstance(value, tuple):
+                args += [option, *map(canonical, value)]
+            else:
+                args += [option, canonical(value)]
+        return args
+
+
+def _choice(name, value, allowed):
+    if value not in allowed:
+        raise CaseError(f"{name} = {value!r}: unknown; choose one of {', '.join(sorted(allowed))}")
+
+
+def _set_float(case, name, positive):
+    value = getattr(case, name)
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        number = math.nan
+    if isinstance(value, (bool, str)) or not math.isfinite(number) or (positive and number <= 0):
+        allowed = "a finite number > 0" if positive else "a finite number"
+        raise CaseError(f"{name} = {value!r}: must be {allowed} ({UNITS[name]})")
+    object.__setattr__(case, name, number)
+
+
+def _check_step_multiple(name, t, dt):
+    steps = t / dt
+    if abs(steps - round(steps)) > STEP_TOLERANCE or round(steps) < 1:
+        raise CaseError(
+            f"{name}: {t!r} s is not a whole multiple of dt = {dt!r} s (within {STEP_TOLERANCE:g} dt)"
+        )

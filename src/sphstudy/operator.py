@@ -1,0 +1,76 @@
+"""The SPH heat-conduction operator, assembled once per case as a sparse matrix.
+
+For the interior particles, dT/dt = f(T) = A @ T_interior + b (SPEC "Laplacian"), where the edge
+particles (held at the wall temperature) and the ghosts (linear in the real temperatures) are
+folded into A and b. Units: A in s^-1, b in degree_Celsius s^-1.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from . import spmv
+from .neighbours import pairs_within
+
+
+def brookshaw(rx, ry, r, dwdr, volume, alpha):
+    """Pair weights K_ij of Brookshaw's Laplacian (the paper's eq. 10), s^-1.
+
+    f_i = sum_j K_ij (T_i - T_j), K_ij = 2 alpha V_j (r_ij . grad_i W_ij) / r_ij^2
+        = 2 alpha V_j W'(r_ij) / r_ij (negative: heat flows from hot to cold).
+    """
+    return 2.0 * alpha * volume * dwdr / r
+
+
+LAPLACIANS = {"brookshaw": brookshaw}
+
+
+@dataclass(frozen=True)
+class Operator:
+    """f(T) = A @ T_interior + b, and the neighbour statistics of the interior particles."""
+
+    A: sp.csr_matrix  # (N_interior, N_interior), s^-1
+    b: np.ndarray  # (N_interior,), degree_Celsius s^-1
+    neighbours: np.ndarray  # (N_interior,) real + ghost neighbours within the support, self excluded
+    parts: tuple  # A split for the explicit integrators' hot loop (``spmv.plan``)
+
+
+def assemble_full(lat, ghosts, kernel, laplacian, h, alpha):
+    """Interior rows over all real columns: f = M @ T_real + c, with the ghosts folded in.
+
+    Returns (M, c, neighbours). A ghost g of particle s adds K_ig (T_i - offset_g - sign_g T_s).
+    """
+    rows = lat.interior
+    px = np.concatenate([lat.x, ghosts.x])
+    py = np.concatenate([lat.y, ghosts.y])
+    qi, pj = pairs_within(lat.x[rows], lat.y[rows], px, py, kernel.support(h))
+    rx, ry = lat.x[rows][qi] - px[pj], lat.y[rows][qi] - py[pj]
+    r = np.hypot(rx, ry)
+    K = LAPLACIANS[laplacian](rx, ry, r, kernel.dwdr(r, h), lat.volume, alpha)
+
+    n_real = lat.x.size
+    is_ghost = pj >= n_real
+    g = pj[is_ghost] - n_real
+    column = np.where(is_ghost, 0, pj)
+    column[is_ghost] = ghosts.source[g]
+    coefficient = -K
+    coefficient[is_ghost] *= ghosts.sign[g]
+    diagonal = np.bincount(qi, weights=K, minlength=rows.size)
+    M = sp.csr_matrix(
+        (np.concatenate([coefficient, diagonal]),
+         (np.concatenate([qi, np.arange(rows.size)]), np.concatenate([column, rows]))),
+        shape=(rows.size, n_real),
+    )
+    M.sum_duplicates()
+    c = -np.bincount(qi[is_ghost], weights=K[is_ghost] * ghosts.offset[g], minlength=rows.size)
+    return M, c, np.bincount(qi, minlength=rows.size)
+
+
+def assemble(lat, ghosts, kernel, laplacian, h, alpha, edge_temperature):
+    """The operator on the interior unknowns, with the edge particles at ``edge_temperature``."""
+    M, c, neighbours = assemble_full(lat, ghosts, kernel, laplacian, h, alpha)
+    edge = np.flatnonzero(lat.on_edge)
+    A = M[:, lat.interior].tocsr()
+    b = M[:, edge] @ np.full(edge.size, float(edge_temperature)) + c
+    A.sort_indices()
+    return Operator(A=A, b=b, neighbours=neighbours, parts=spmv.plan(A))

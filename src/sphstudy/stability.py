@@ -1,0 +1,112 @@
+"""Stability limits of the explicit integrators from the spectrum of the assembled operator.
+
+A's interior block is symmetric negative definite (uniform volumes, radial kernel), so its
+eigenvalues are real and negative; an explicit scheme with real-axis stability interval
+[-c, 0] is stable for dt <= c / |lambda|max. The Monaghan-Cleary estimate 0.15 h^2 / alpha is
+reported beside it for comparison. Eigenvalues in s^-1, limits in s.
+"""
+import math
+
+import numpy as np
+import scipy.linalg
+
+# Below this many unknowns a dense eigensolver is quicker and always converges.
+_DENSE_BELOW = 600
+
+
+def _rk4_interval():
+    """Where R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24 returns to 1 on the negative real axis (about
+    2.785): the real root of 1 + z/2 + z^2/6 + z^3/24."""
+    roots = np.roots([1 / 24, 1 / 6, 1 / 2, 1])
+    return -float(roots[np.abs(roots.imag) < 1e-12].real[0])
+
+
+# Length c of each explicit scheme's real stability interval [-c, 0] in units of dt * lambda.
+# Leapfrog (SPEC's recurrence): with g = dt lambda the step maps (T^{m-1}, T^{m-1/2}) by
+# [[g/2, 1], [g^2/2, 1 + g]], whose characteristic polynomial mu^2 - (1 + 3g/2) mu + g/2 has both
+# roots in the unit disc iff -1 < g <= 0 (Jury: 1 - a1 + a0 = 2 + 2g > 0): half Euler's interval.
+STABILITY_INTERVAL = {"euler": 2.0, "leapfrog": 1.0, "rk4": _rk4_interval()}
+
+
+def monaghan_cleary_limit(h, alpha):
+    """dt <= 0.15 h^2 / alpha (Monaghan & Cleary), s."""
+    return 0.15 * h * h / alpha
+
+
+def _plane_wave_guess(A, x, y, dx, envelope, grid=12):
+    """The plane wave cos(kx x) cos(ky y) (times the envelope) of lowest Rayleigh quotient on a grid
+    of wave numbers up to pi / dx: a start close to the fastest mode, for any particle layout."""
+    best, best_q = None, np.inf
+    for kx in np.linspace(0.0, np.pi / dx, grid + 1):
+        cx = np.cos(kx * x) * envelope
+        for ky in np.linspace(0.0, np.pi / dx, grid + 1):
+            v = cx * np.cos(ky * y)
+            q = v @ (A @ v) / (v @ v)
+            if q < best_q:
+                best, best_q = v, q
+    return best
+
+
+def lanczos_extreme(A, v0, end, max_steps=200, rtol=1e-12):
+    """Extreme Ritz value (end = 'lowest' or 'highest') of symmetric A from Lanczos with full
+    reorthogonalisation started at v0, stopped once it changes by less than rtol over 10 steps.
+
+    A Ritz value converges to the eigenvalue much faster than ARPACK's residual test admits when
+    the spectrum's edge is clustered (as on a lattice); it never lies outside the spectrum.
+    """
+    n = A.shape[0]
+    steps = min(max_steps, n)
+    basis = np.empty((steps, n))
+    diagonal, off_diagonal = [], []
+    q = v0 / np.linalg.norm(v0)
+    pick = (lambda values: values[0]) if end == "lowest" else (lambda values: values[-1])
+    previous = None
+    for j in range(steps):
+        basis[j] = q
+        w = A @ q
+        diagonal.append(q @ w)
+        w -= basis[: j + 1].T @ (basis[: j + 1] @ w)
+        w -= basis[: j + 1].T @ (basis[: j + 1] @ w)  # twice is enough (Kahan)
+        beta = np.linalg.norm(w)
+        if (j + 1) % 10 == 0 or beta <= 1e-14 * abs(diagonal[-1]) or j + 1 == steps:
+            ritz = pick(scipy.linalg.eigvalsh_tridiagonal(np.array(diagonal), np.array(off_diagonal)))
+            if beta <= 1e-14 * abs(diagonal[-1]) or (previous is not None
+                                                    and abs(ritz - previous) <= rtol * abs(ritz)):
+                return float(ritz)
+            previous = ritz
+        off_diagonal.append(beta)
+        q = w / beta
+    return float(ritz)
+
+
+def extreme_eigenvalues(A, x, y, dx, L, H):
+    """(lambda_fastest, lambda_slowest) of the symmetric operator A on particles at (x, y): its most
+    negative eigenvalue, and the one closest to 0 (s^-1)."""
+    if A.shape[0] < _DENSE_BELOW:
+        values = scipy.linalg.eigvalsh(A.toarray())
+        return float(values[0]), float(values[-1])
+    envelope = np.sin(np.pi * x / L) * np.sin(np.pi * y / H)  # the continuum's slowest mode
+    fastest = lanczos_extreme(A, _plane_wave_guess(A, x, y, dx, envelope), "lowest")
+    slowest = lanczos_extreme(A, envelope, "highest")
+    return fastest, slowest
+
+
+def dt_limit(integrator, lambda_max):
+    """Largest stable dt (s) of ``integrator`` for spectral radius lambda_max (s^-1); inf if implicit."""
+    return STABILITY_INTERVAL[integrator] / lambda_max if integrator in STABILITY_INTERVAL else math.inf
+
+
+def analyse(A, lat, case):
+    """Stability attributes of one case (names as stored in its netCDF file)."""
+    inner = lat.interior
+    fastest, slowest = extreme_eigenvalues(A, lat.x[inner], lat.y[inner], lat.dx, case.L, case.H)
+    lambda_max = abs(fastest)
+    limits = {f"dt_limit_{name}": dt_limit(name, lambda_max) for name in STABILITY_INTERVAL}
+    return {
+        "lambda_max": lambda_max,
+        "lambda_slowest": slowest,
+        "lambda_slowest_exact": -case.alpha * np.pi**2 * (1 / case.L**2 + 1 / case.H**2),
+        "dt_limit": dt_limit(case.integrator, lambda_max),
+        **limits,
+        "dt_limit_monaghan_cleary": monaghan_cleary_limit(case.h, case.alpha),
+    }

@@ -1,0 +1,71 @@
+"""The command line and the files it writes: round trip, refusals, atomic writes, numba's cache."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from sphstudy import Case, run_case, write_case
+from sphstudy.cli import main
+
+
+def test_cli_round_trip_matches_library(tmp_path):
+    out = tmp_path / "one.nc"
+    args = ["run", "--n", "21", "--h-over-dx", "1.28", "--ghost", "--t-end", "4", "-o", str(out)]
+    assert main(args) == 0
+    expected = run_case(Case(n=21, h_over_dx=1.28, ghost=True, t_end=4.0))
+    with xr.open_dataset(out) as ds:
+        np.testing.assert_array_equal(ds.T.values, expected.T.values)
+        assert list(ds.time.values) == [1.0, 4.0]
+        assert ds.attrs["ghost"] == 1 and ds.attrs["h_over_dx"] == 1.28
+        assert ds.attrs["sphstudy_version"] and ds.attrs["numba_version"]
+        assert ds.T.attrs["units"] == "degree_Celsius" and ds.x.attrs["units"] == "cm"
+
+
+def test_cli_args_reproduce_the_case():
+    from sphstudy.cli import case_from_args, parser
+
+    case = Case(n=31, h_over_dx=1.1, ghost=False, integrator="rk4", times=(0.5, 2.0), t_end=3.0)
+    assert case_from_args(parser().parse_args(["run", *case.cli_args()])) == case
+
+
+@pytest.mark.parametrize("bad", [["--n", "2"], ["--dt", "0.0007"], ["--kernel", "gauss"]])
+def test_bad_input_one_line_exit_2_no_file(tmp_path, bad):
+    out = tmp_path / "x.nc"
+    result = subprocess.run([sys.executable, "-m", "sphstudy", "run", *bad, "-o", str(out)],
+                            capture_output=True, text=True)
+    assert result.returncode == 2
+    assert len(result.stderr.strip().splitlines()) == 1 and "Traceback" not in result.stderr
+    assert not out.exists()
+
+
+def test_interrupted_write_leaves_no_file(tmp_path, monkeypatch):
+    ds = run_case(Case(n=11, t_end=1.0))
+    target = tmp_path / "case.nc"
+
+    def broken(self, path, **kwargs):
+        open(path, "wb").write(b"partial")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(xr.Dataset, "to_netcdf", broken)
+    with pytest.raises(KeyboardInterrupt):
+        write_case(ds, target)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_second_process_loads_numba_cache():
+    """A fresh process runs a case without compiling any hot loop (all from the on-disk cache)."""
+    script = (
+        "import json, sphstudy\n"
+        "from sphstudy import integrators, neighbours\n"
+        "sphstudy.run_case(sphstudy.Case(n=11, t_end=1.0))\n"
+        "funcs = [integrators._euler, neighbours._bin, neighbours._search]\n"
+        "print(json.dumps([[sum(f.stats.cache_hits.values()), sum(f.stats.cache_misses.values())]"
+        " for f in funcs]))\n"
+    )
+    for _ in range(2):
+        result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True)
+    stats = json.loads(result.stdout.strip().splitlines()[-1])
+    assert all(hits >= 1 and misses == 0 for hits, misses in stats), stats

@@ -1,0 +1,50 @@
+"""Kernel properties that fail when a formula or its normalisation is wrong."""
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from sphstudy.kernels import KERNELS
+
+KERNEL_NAMES = sorted(KERNELS)
+H = 0.7  # cm, any positive value
+
+
+@pytest.mark.parametrize("name", KERNEL_NAMES)
+def test_zeroth_moment_is_one(name):
+    k = KERNELS[name]
+    total, _ = quad(lambda r: 2 * np.pi * r * k.value(r, H), 0, k.support(H), points=[H])
+    assert total == pytest.approx(1.0, rel=1e-10)
+
+
+@pytest.mark.parametrize("name", KERNEL_NAMES)
+def test_first_moment_vanishes_off_lattice(name):
+    """sum_j V W(x0 - x_j) (x_j - x0) = 0 on a fine lattice around an off-lattice point."""
+    k = KERNELS[name]
+    spacing = H / 40
+    g = np.arange(-200, 201) * spacing
+    X, Y = np.meshgrid(g, g)
+    x0, y0 = 0.3 * spacing, 0.71 * spacing
+    w = k.value(np.hypot(X - x0, Y - y0), H) * spacing**2
+    assert w.sum() == pytest.approx(1.0, rel=1e-4)
+    assert abs((w * (X - x0)).sum()) < 1e-9 * H and abs((w * (Y - y0)).sum()) < 1e-9 * H
+
+
+def test_cubic_spline_second_moment_matches_hand_integral():
+    """int x^2 W dA = pi a2 h^4 int_0^2 R^3 f(R) dR = pi (15/(7 pi)) (1/14 + 8/105) h^2 = 31/98 h^2."""
+    k = KERNELS["cubic_spline"]
+    second, _ = quad(lambda r: np.pi * r**3 * k.value(r, H), 0, 2 * H, points=[H])
+    assert second == pytest.approx(31 / 98 * H**2, rel=1e-10)
+
+
+@pytest.mark.parametrize("name", KERNEL_NAMES)
+def test_compact_support_and_derivative(name):
+    k = KERNELS[name]
+    r = np.linspace(0, 3 * H, 3001)
+    outside = r >= k.support(H)
+    assert np.all(k.value(r[outside], H) == 0) and np.all(k.dwdr(r[outside], H) == 0)
+    assert np.all(k.value(r[~outside], H) > 0)
+    inner = r[(r > 1e-3) & (r < k.support(H) - 1e-3)]
+    step = 1e-6
+    numeric = (k.value(inner + step, H) - k.value(inner - step, H)) / (2 * step)
+    np.testing.assert_allclose(k.dwdr(inner, H), numeric, rtol=1e-6, atol=1e-8)
+    assert k.dwdr(0.0, H) == 0.0

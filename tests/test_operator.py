@@ -1,0 +1,114 @@
+"""The assembled operator against the lattice factor, symmetry and the ghost rule's row sums."""
+import numpy as np
+import pytest
+
+from sphstudy.kernels import KERNELS
+from sphstudy.neighbours import pairs_within
+from sphstudy.operator import assemble, assemble_full
+from sphstudy.particles import dirichlet_ghosts, lattice, no_ghosts
+from sphstudy import spmv
+
+KERNEL = KERNELS["cubic_spline"]
+
+
+def lattice_factor(h_over_dx):
+    """S = -1/2 sum_j V r_j W'(r_j) over an infinite unit lattice (V = 1, h = h_over_dx)."""
+    m = int(np.ceil(2 * h_over_dx)) + 1
+    i, j = np.meshgrid(np.arange(-m, m + 1), np.arange(-m, m + 1))
+    r = np.hypot(i, j).ravel()
+    r = r[r > 0]
+    return -0.5 * np.sum(r * KERNEL.dwdr(r, h_over_dx))
+
+
+def build(n=21, L=10.0, h_over_dx=1.28, ghost=True, alpha=1.0, Tb=0.0):
+    lat = lattice(L, L, n)
+    h = h_over_dx * lat.dx
+    ghosts = dirichlet_ghosts(lat, KERNEL.support(h), Tb) if ghost else no_ghosts()
+    return lat, ghosts, h
+
+
+@pytest.mark.parametrize("h_over_dx", [0.9, 1.0, 1.28, 1.5, 2.0])
+@pytest.mark.parametrize("alpha", [1.0, 2.5])
+def test_quadratic_field_gives_lattice_factor(h_over_dx, alpha):
+    """f_i(x^2 + y^2) = 4 S(h/dx) alpha on a particle whose support lies inside the lattice."""
+    lat, ghosts, h = build(n=41, h_over_dx=h_over_dx, ghost=False, alpha=alpha)
+    M, c, _ = assemble_full(lat, ghosts, KERNEL, "brookshaw", h, alpha)
+    centre = np.flatnonzero((lat.x == 5.0) & (lat.y == 5.0))[0]
+    row = np.searchsorted(lat.interior, centre)
+    f = M @ (lat.x**2 + lat.y**2) + c
+    assert f[row] == pytest.approx(4 * lattice_factor(h_over_dx) * alpha, rel=1e-12)
+
+
+def test_lattice_factor_tends_to_one_for_wide_kernels():
+    """The lattice sum approaches the integral -1/2 int r W' dA = 1 as h/dx grows."""
+    assert abs(lattice_factor(4.0) - 1) < 1e-3 < abs(lattice_factor(0.8) - 1)
+
+
+@pytest.mark.parametrize("ghost", [False, True])
+@pytest.mark.parametrize("h_over_dx", [1.0, 1.28, 2.0])
+def test_interior_block_symmetric_negative_definite(ghost, h_over_dx):
+    lat, ghosts, h = build(h_over_dx=h_over_dx, ghost=ghost)
+    op = assemble(lat, ghosts, KERNEL, "brookshaw", h, 1.0, 0.0)
+    A = op.A.toarray()
+    assert np.abs(A - A.T).max() <= 1e-13 * np.abs(A).max()
+    assert np.linalg.eigvalsh(A).max() < 0
+
+
+@pytest.mark.parametrize("h_over_dx", [1.1, 1.28, 1.7])
+def test_row_sums_follow_the_ghost_rule(h_over_dx):
+    """M 1 = sum over single-image ghosts g of 2 K_ig (corner images and real neighbours cancel)."""
+    lat, ghosts, h = build(h_over_dx=h_over_dx)
+    M, c, _ = assemble_full(lat, ghosts, KERNEL, "brookshaw", h, 1.0)
+    expected = np.zeros(lat.interior.size)
+    for row, p in enumerate(lat.interior):
+        r = np.hypot(lat.x[p] - ghosts.x, lat.y[p] - ghosts.y)
+        single = (ghosts.sign < 0) & (r < 2 * h)
+        expected[row] = np.sum(2 * 2 * lat.volume * KERNEL.dwdr(r[single], h) / r[single])
+    np.testing.assert_allclose(M @ np.ones(lat.x.size), expected, rtol=1e-12, atol=1e-12)
+    assert np.any(expected != 0)
+    M0, _, _ = assemble_full(lat, no_ghosts(), KERNEL, "brookshaw", h, 1.0)
+    np.testing.assert_allclose(M0 @ np.ones(lat.x.size), 0, atol=1e-12)
+
+
+def test_uniform_wall_temperature_is_steady():
+    """With every particle and wall at Tb the right-hand side vanishes (ghosts carry Tb too)."""
+    Tb = 7.0
+    lat, ghosts, h = build(Tb=Tb)
+    op = assemble(lat, ghosts, KERNEL, "brookshaw", h, 1.0, Tb)
+    f = op.A @ np.full(op.A.shape[0], Tb) + op.b
+    assert np.abs(f).max() < 1e-10 * np.abs(op.b).max()
+
+
+def test_cell_list_finds_the_brute_force_pairs():
+    rng = np.random.default_rng(1)
+    px, py = rng.uniform(-1, 3, 400), rng.uniform(0, 2, 400)
+    qx, qy = px[:150], py[:150]
+    qi, pj = pairs_within(qx, qy, px, py, 0.3)
+    d = np.hypot(qx[:, None] - px[None, :], qy[:, None] - py[None, :])
+    expected = set(zip(*np.nonzero((d > 0) & (d < 0.3))))
+    assert set(zip(qi, pj)) == expected and len(qi) == len(expected)
+
+
+@pytest.mark.parametrize("ghost", [False, True])
+def test_stencil_split_product_equals_sparse_product(ghost):
+    lat, ghosts, h = build(n=31, ghost=ghost)
+    op = assemble(lat, ghosts, KERNEL, "brookshaw", h, 1.0, 0.0)
+    first, last, *_ , rows, _, _, _ = op.parts
+    assert last - first > 0.5 * op.A.shape[0] and rows.size < op.A.shape[0]
+    u = np.random.default_rng(2).uniform(0, 100, op.A.shape[0])
+    out = np.empty_like(u)
+    spmv.apply(op.parts, op.b, u, out)
+    np.testing.assert_allclose(out, op.A @ u + op.b, rtol=0, atol=1e-12 * np.abs(op.A @ u).max())
+
+
+@pytest.mark.parametrize("h_over_dx", [0.6, 1.28, 2.0, 3.0])
+def test_lanczos_extremes_match_dense_eigenvalues(h_over_dx):
+    from sphstudy.stability import lanczos_extreme
+    import scipy.linalg
+
+    lat, ghosts, h = build(n=31, h_over_dx=h_over_dx)
+    A = assemble(lat, ghosts, KERNEL, "brookshaw", h, 1.0, 0.0).A
+    exact = scipy.linalg.eigvalsh(A.toarray())
+    start = np.random.default_rng(3).standard_normal(A.shape[0])
+    assert lanczos_extreme(A, start, "lowest", max_steps=400) == pytest.approx(exact[0], rel=1e-6)
+    assert lanczos_extreme(A, start, "highest", max_steps=400) == pytest.approx(exact[-1], rel=1e-6)
