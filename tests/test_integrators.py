@@ -30,7 +30,7 @@ def test_convergence_order(name, system):
     op, u0, exact = system
     errors = []
     for dt in (0.05, 0.025, 0.0125):
-        u = integrate(name, op, u0, dt, [int(round(1.0 / dt))])[-1]
+        u = integrate(name, op, u0, dt, [int(round(1.0 / dt))]).states[-1]
         errors.append(np.abs(u - exact).max())
     observed = np.log2(errors[1] / errors[2])
     assert observed == pytest.approx(ORDER[name], abs=0.25), errors
@@ -39,7 +39,7 @@ def test_convergence_order(name, system):
 
 def test_snapshots_at_requested_steps(system):
     op, u0, _ = system
-    both = integrate("leapfrog", op, u0, 0.01, [30, 100])
-    alone = integrate("leapfrog", op, u0, 0.01, [30])
+    both = integrate("leapfrog", op, u0, 0.01, [30, 100]).states
+    alone = integrate("leapfrog", op, u0, 0.01, [30]).states
     np.testing.assert_array_equal(both[0], alone[0])
     assert not np.array_equal(both[0], both[1])

@@ -14,8 +14,8 @@ def test_error_floor_set_by_lattice_factor(h_over_dx):
     error tends to (T(alpha) - T(S alpha)) / Ti at the centre, not to zero."""
     S = lattice_factor(h_over_dx)
     t = 8.0
-    predicted = (plate_temperature(np.array([5.0]), np.array([5.0]), t, 10, 10, 1.0, 100, 0)
-                 - plate_temperature(np.array([5.0]), np.array([5.0]), t, 10, 10, S, 100, 0))[0, 0]
+    predicted = (plate_temperature(5.0, 5.0, t, 10, 10, 1.0, 100, 0)
+                 - plate_temperature(5.0, 5.0, t, 10, 10, S, 100, 0))
     gaps = []
     for n in (41, 81, 161):
         ds = run_case(Case(n=n, h_over_dx=h_over_dx, ghost=True, times=(t,), t_end=t))

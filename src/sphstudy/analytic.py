@@ -49,7 +49,5 @@ def odd_sine_series(x, length, alpha, t):
 
 
 def plate_temperature(x, y, t, L, H, alpha, Ti, Tb):
-    """Exact T (degree_Celsius) on the grid y x x (shape (len(y), len(x))) at time t (s)."""
-    px = odd_sine_series(x, L, alpha, t)
-    py = odd_sine_series(y, H, alpha, t)
-    return Tb + (Ti - Tb) * np.multiply.outer(py, px)
+    """Exact T (degree_Celsius) at the points (x, y) (cm, arrays of one shape) at time t (s)."""
+    return Tb + (Ti - Tb) * odd_sine_series(x, L, alpha, t) * odd_sine_series(y, H, alpha, t)

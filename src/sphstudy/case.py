@@ -6,6 +6,7 @@ parameter, the value and what is allowed. Units follow SPEC: cm, s, degree_Celsi
 import dataclasses
 import math
 from dataclasses import dataclass
+from fractions import Fraction
 
 import numpy as np
 
@@ -20,6 +21,8 @@ PAPER_TIMES = (1.0, 4.0, 8.0)
 STEP_TOLERANCE = 1e-9
 # Upper bound on h/dx: beyond it a particle has over 800 neighbours; no study needs that.
 MAX_H_OVER_DX = 8.0
+# Jitter is a fraction of dx below 1/2, so a shifted particle stays inside its own lattice cell.
+MAX_JITTER = 0.5
 
 
 class CaseError(ValueError):
@@ -46,7 +49,8 @@ def canonical(value):
 # Units of the parameters (netCDF `units` attributes, CLI help).
 UNITS = {
     "h_over_dx": "1", "dt": "s", "t_end": "s", "times": "s", "L": "cm", "H": "cm",
-    "alpha": "cm2 s-1", "Ti": "degree_Celsius", "Tb": "degree_Celsius",
+    "alpha": "cm2 s-1", "Ti": "degree_Celsius", "Tb": "degree_Celsius", "dt_fraction": "1",
+    "jitter": "1",
 }
 
 
@@ -69,6 +73,10 @@ class Case:
     alpha: float = 1.0
     Ti: float = 100.0
     Tb: float = 0.0
+    dt_fraction: float = 0.5  # with dt = "auto": dt is this fraction of the exact stability limit
+    allow_unstable: bool = False  # run a dt above the exact limit instead of refusing it
+    jitter: float = 0.0  # interior particles shifted by up to this fraction of dx in x and in y
+    seed: int = 0  # of the jitter's random generator
 
     def __post_init__(self):
         _choice("scene", self.scene, SCENES)
@@ -78,13 +86,26 @@ class Case:
         if isinstance(self.n, bool) or not isinstance(self.n, (int, np.integer)) or self.n < 3:
             raise CaseError(f"n = {self.n!r}: must be a whole number >= 3 (particles along x)")
         object.__setattr__(self, "n", int(self.n))
-        if self.ghost not in (True, False):
-            raise CaseError(f"ghost = {self.ghost!r}: must be true or false (or 1 / 0)")
-        object.__setattr__(self, "ghost", bool(self.ghost))
-        for name in ("h_over_dx", "dt", "t_end", "L", "H", "alpha"):
+        for name in ("ghost", "allow_unstable"):
+            if getattr(self, name) not in (True, False):
+                raise CaseError(f"{name} = {getattr(self, name)!r}: must be true or false (or 1 / 0)")
+            object.__setattr__(self, name, bool(getattr(self, name)))
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
+            raise CaseError(f"seed = {self.seed!r}: must be a whole number >= 0")
+        object.__setattr__(self, "seed", int(self.seed))
+        if isinstance(self.dt, str) and not self.auto_dt:
+            raise CaseError(f"dt = {self.dt!r}: must be a number > 0 (s) or 'auto'")
+        if not self.auto_dt:
+            _set_float(self, "dt", positive=True)
+        for name in ("h_over_dx", "t_end", "L", "H", "alpha", "dt_fraction"):
             _set_float(self, name, positive=True)
+        _set_float(self, "jitter", positive=False)
+        if not 0.0 <= self.jitter < MAX_JITTER:
+            raise CaseError(f"jitter = {self.jitter!r}: allowed range is [0, {MAX_JITTER:g}) (fraction of dx)")
         for name in ("Ti", "Tb"):
             _set_float(self, name, positive=False)
+        if self.Ti == 0.0:
+            raise CaseError("Ti = 0.0: errors are in percent of Ti, so Ti must not be 0")
         if self.h_over_dx > MAX_H_OVER_DX:
             raise CaseError(f"h_over_dx = {self.h_over_dx!r}: allowed range is (0, {MAX_H_OVER_DX:g}]")
         rows = self.H / self.dx
@@ -92,8 +113,10 @@ class Case:
             raise CaseError(
                 f"H = {self.H!r} cm: must be a whole multiple (>= 2) of dx = L/(n-1) = {self.dx!r} cm"
             )
-        _check_step_multiple("t_end", self.t_end, self.dt)
         object.__setattr__(self, "times", self._output_times())
+        if not self.auto_dt:
+            for t in self.times:
+                _check_step_multiple("t_end" if t == self.t_end else "times", t, self.dt)
 
     def _output_times(self):
         if self.times is None:
@@ -106,9 +129,21 @@ class Case:
         for t in times:
             if not (math.isfinite(t) and 0.0 < t <= self.t_end):
                 raise CaseError(f"times: {t!r} s is outside (0, t_end = {self.t_end!r} s]")
-            _check_step_multiple("times", t, self.dt)
         times = sorted(set(times) | {self.t_end})
         return tuple(times)
+
+    @property
+    def auto_dt(self):
+        """True when dt is chosen from the exact stability limit when the case runs."""
+        return isinstance(self.dt, str) and self.dt == "auto"
+
+    def with_dt_from_limit(self, limit):
+        """This case with dt = the largest step <= dt_fraction * limit (s) that divides every output
+        time, so the outputs stay whole multiples of dt."""
+        if not math.isfinite(limit):
+            raise CaseError(f"dt = 'auto': integrator {self.integrator} has no stability limit; give dt")
+        common = _common_divisor(self.times)
+        return self.replace(dt=common / math.ceil(common / (self.dt_fraction * limit)))
 
     @property
     def dx(self):
@@ -127,7 +162,7 @@ class Case:
 
     @property
     def out_steps(self):
-        """Step numbers of the output times."""
+        """Step numbers of the output times (dt must be a number)."""
         return np.array([int(round(t / self.dt)) for t in self.times], dtype=np.int64)
 
     def replace(self, **changes):
@@ -183,6 +218,16 @@ def _set_float(case, name, positive):
         allowed = "a finite number > 0" if positive else "a finite number"
         raise CaseError(f"{name} = {value!r}: must be {allowed} ({UNITS[name]})")
     object.__setattr__(case, name, number)
+
+
+def _common_divisor(times):
+    """Largest T (s) of which every time is a whole multiple (times read as decimals)."""
+    common = Fraction(times[0]).limit_denominator(10**9)
+    for t in times[1:]:
+        f = Fraction(t).limit_denominator(10**9)
+        common = Fraction(math.gcd(common.numerator * f.denominator, f.numerator * common.denominator),
+                          common.denominator * f.denominator)
+    return float(common)
 
 
 def _check_step_multiple(name, t, dt):

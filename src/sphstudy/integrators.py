@@ -2,9 +2,16 @@
 integration").
 
 The explicit schemes are numba loops around the stencil-plus-CSR product of ``spmv`` (no
-temporaries per step); the implicit ones factorise their matrix once per case with SuperLU. Each
-returns the states at the requested step numbers, shape (len(out_steps), N_interior).
+temporaries per step); the implicit ones factorise their matrix once per case with SuperLU.
+
+Every step is checked against the maximum principle: a stable conduction solution stays within
+[lo, hi] = [min(Ti, Tb), max(Ti, Tb)] up to round-off. The largest excursion beyond that band is
+returned; an explicit scheme stops at the first step whose excursion exceeds ``tolerance`` (or is not
+finite), since for it that is the onset of instability. The implicit schemes are unconditionally
+stable and stop only on non-finite values: Crank-Nicolson's bounded ringing leaves the band legally.
 """
+from typing import NamedTuple
+
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
@@ -13,25 +20,51 @@ from numba import njit
 from .spmv import apply
 
 
+class Integration(NamedTuple):
+    """Result of a run: states at the output steps reached, the step at which the run was stopped
+    (0 if it completed), and the largest excursion beyond [lo, hi] seen (degree_Celsius)."""
+
+    states: np.ndarray  # (number of output steps reached, N_interior)
+    failed_step: int
+    overshoot: float
+
+
 @njit(cache=True)
-def _euler(parts, b, u0, dt, out_steps):
+def _excess(u, lo, hi):
+    """Largest distance of u outside [lo, hi]; inf if any value is not finite."""
+    worst = 0.0
+    for i in range(u.size):
+        v = u[i]
+        if not np.isfinite(v):
+            return np.inf
+        worst = max(worst, v - hi, lo - v)
+    return worst
+
+
+@njit(cache=True)
+def _euler(parts, b, u0, dt, out_steps, lo, hi, tolerance):
     """Forward Euler, u^{k+1} = u^k + dt f(u^k)."""
     u = u0.copy()
     f = np.empty_like(u)
     snapshots = np.empty((out_steps.size, u.size))
     k_out = 0
+    worst = 0.0
     for step in range(1, out_steps[-1] + 1):
         apply(parts, b, u, f)
         for i in range(u.size):
             u[i] += dt * f[i]
+        excess = _excess(u, lo, hi)
+        worst = max(worst, excess)
+        if excess > tolerance:
+            return snapshots[:k_out], step, worst
         if step == out_steps[k_out]:
             snapshots[k_out] = u
             k_out += 1
-    return snapshots
+    return snapshots, 0, worst
 
 
 @njit(cache=True)
-def _leapfrog(parts, b, u0, dt, out_steps):
+def _leapfrog(parts, b, u0, dt, out_steps, lo, hi, tolerance):
     """The paper's leapfrog: T^{1/2} = T^0 + dt/2 f(T^0); T^m = T^{m-1/2} + dt/2 f(T^{m-1});
     T^{m+1/2} = T^{m-1/2} + dt f(T^m). One right-hand side per step (f(T^{m-1}) is reused)."""
     u = u0.copy()
@@ -40,20 +73,25 @@ def _leapfrog(parts, b, u0, dt, out_steps):
     half = u + 0.5 * dt * f
     snapshots = np.empty((out_steps.size, u.size))
     k_out = 0
+    worst = 0.0
     for step in range(1, out_steps[-1] + 1):
         for i in range(u.size):
             u[i] = half[i] + 0.5 * dt * f[i]
         apply(parts, b, u, f)
         for i in range(u.size):
             half[i] += dt * f[i]
+        excess = _excess(u, lo, hi)
+        worst = max(worst, excess)
+        if excess > tolerance:
+            return snapshots[:k_out], step, worst
         if step == out_steps[k_out]:
             snapshots[k_out] = u
             k_out += 1
-    return snapshots
+    return snapshots, 0, worst
 
 
 @njit(cache=True)
-def _rk4(parts, b, u0, dt, out_steps):
+def _rk4(parts, b, u0, dt, out_steps, lo, hi, tolerance):
     """Classical fourth-order Runge-Kutta."""
     u = u0.copy()
     n = u.size
@@ -61,6 +99,7 @@ def _rk4(parts, b, u0, dt, out_steps):
     stage = np.empty(n)
     snapshots = np.empty((out_steps.size, n))
     k_out = 0
+    worst = 0.0
     for step in range(1, out_steps[-1] + 1):
         apply(parts, b, u, k1)
         for i in range(n):
@@ -74,15 +113,20 @@ def _rk4(parts, b, u0, dt, out_steps):
         apply(parts, b, stage, k4)
         for i in range(n):
             u[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        excess = _excess(u, lo, hi)
+        worst = max(worst, excess)
+        if excess > tolerance:
+            return snapshots[:k_out], step, worst
         if step == out_steps[k_out]:
             snapshots[k_out] = u
             k_out += 1
-    return snapshots
+    return snapshots, 0, worst
 
 
 def _explicit(loop):
-    def integrate(op, u0, dt, out_steps):
-        return loop(op.parts, op.b, u0, dt, np.asarray(out_steps, np.int64))
+    def integrate(op, u0, dt, out_steps, lo, hi, tolerance):
+        steps = np.asarray(out_steps, np.int64)
+        return Integration(*loop(op.parts, op.b, u0, dt, steps, float(lo), float(hi), float(tolerance)))
 
     integrate.__doc__ = loop.__doc__
     return integrate
@@ -91,7 +135,7 @@ def _explicit(loop):
 def _implicit(theta):
     """theta-method: (I - theta dt A) u^{k+1} = (I + (1 - theta) dt A) u^k + dt b."""
 
-    def integrate(op, u0, dt, out_steps):
+    def integrate(op, u0, dt, out_steps, lo, hi, tolerance):
         A, b = op.A, op.b
         eye = sp.identity(A.shape[0], format="csc")
         solve = spla.splu((eye - theta * dt * A).tocsc()).solve
@@ -99,11 +143,16 @@ def _implicit(theta):
         u = u0.copy()
         snapshots = np.empty((len(out_steps), u.size))
         wanted = {int(s): k for k, s in enumerate(out_steps)}
+        worst = 0.0
         for step in range(1, int(out_steps[-1]) + 1):
             u = solve(explicit_part @ u + dt * b)
+            excess = _excess(u, lo, hi)
+            if excess == np.inf:
+                return Integration(snapshots[: np.searchsorted(out_steps, step)], step, excess)
+            worst = max(worst, excess)
             if step in wanted:
                 snapshots[wanted[step]] = u
-        return snapshots
+        return Integration(snapshots, 0, worst)
 
     return integrate
 
@@ -117,12 +166,12 @@ INTEGRATORS = {
 }
 
 
-def integrate(name, op, u0, dt, out_steps):
-    """Advance u0 under ``op`` (an ``operator.Operator``) with integrator ``name``; the states at the
-    ascending step numbers ``out_steps``."""
-    return INTEGRATORS[name](op, u0, dt, out_steps)
+def integrate(name, op, u0, dt, out_steps, bounds=(-np.inf, np.inf), tolerance=np.inf):
+    """Advance u0 under ``op`` (an ``operator.Operator``) with integrator ``name`` to the ascending
+    step numbers ``out_steps``, checking every step against the band ``bounds`` (see module doc)."""
+    return INTEGRATORS[name](op, u0, dt, out_steps, *bounds, tolerance)
 
 
 def warm_up(name, op, u0, dt):
     """Compile or load from cache the loops of ``name`` (one step), so timing excludes compilation."""
-    integrate(name, op, u0, dt, [1])
+    integrate(name, op, u0, dt, [1], (0.0, 1.0), 1.0)

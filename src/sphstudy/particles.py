@@ -32,14 +32,24 @@ class Lattice:
         return np.flatnonzero(~self.on_edge)
 
 
-def lattice(L, H, n):
-    """The n x (H/dx + 1) lattice on [0, L] x [0, H] with dx = L / (n - 1), edges included."""
+def lattice(L, H, n, jitter=0.0, seed=0):
+    """The n x (H/dx + 1) lattice on [0, L] x [0, H] with dx = L / (n - 1), edges included.
+
+    With jitter > 0 every interior particle is moved by independent uniform shifts in
+    [-jitter dx, jitter dx] along x and y (generator seeded with ``seed``); edge particles stay on
+    the walls and every volume stays dx^2.
+    """
     dx = L / (n - 1)
     ny = int(round(H / dx)) + 1
     i, j = np.meshgrid(np.arange(n), np.arange(ny))
     i, j = i.ravel(), j.ravel()
     on_edge = (i == 0) | (i == n - 1) | (j == 0) | (j == ny - 1)
-    return Lattice(x=i * dx, y=j * dx, nx=n, ny=ny, dx=dx, L=L, H=H, on_edge=on_edge)
+    x, y = i * dx, j * dx
+    if jitter > 0:
+        shift = np.random.default_rng(seed).uniform(-jitter, jitter, size=(2, int((~on_edge).sum())))
+        x[~on_edge] += shift[0] * dx
+        y[~on_edge] += shift[1] * dx
+    return Lattice(x=x, y=y, nx=n, ny=ny, dx=dx, L=L, H=H, on_edge=on_edge)
 
 
 @dataclass(frozen=True)

@@ -29,7 +29,7 @@ class Plate:
         return dirichlet_ghosts(lat, reach, case.Tb)
 
     def exact(self, case, x, y, t):
-        """Analytical T(y, x) at time t (s)."""
+        """Analytical T at the points (x, y) at time t (s)."""
         return plate_temperature(x, y, t, case.L, case.H, case.alpha, case.Ti, case.Tb)
 
 

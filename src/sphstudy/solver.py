@@ -1,6 +1,9 @@
 """``run_case``: one case from particles to a self-describing xarray Dataset.
 
-Data flow: Case -> lattice and ghosts -> operator (built once) -> integrator -> fields and errors.
+Data flow: Case -> lattice and ghosts -> operator (built once) -> stability limits -> integrator ->
+fields and errors. A dt above the exact stability limit is refused before stepping (unless the
+case allows it), and a run that leaves the maximum-principle band is stopped; both raise
+``RunFailure`` carrying a small failure record in place of a result.
 """
 import time
 
@@ -16,6 +19,18 @@ from .particles import lattice, no_ghosts
 from .provenance import run_metadata, software_versions
 from .scenes import SCENES
 
+# A step leaving [min(Ti, Tb), max(Ti, Tb)] by more than this fraction of |Ti - Tb| violates the
+# maximum principle beyond round-off (measured excursions of stable runs: about 1e-15 of it).
+BAND_TOLERANCE = 1e-9
+
+
+class RunFailure(Exception):
+    """A case refused before stepping or stopped as unstable; ``record`` is its failure record."""
+
+    def __init__(self, message, record):
+        super().__init__(message)
+        self.record = record
+
 
 def centre_indices(count):
     """Index (odd count) or the two indices (even count) of the middle of 0 .. count-1."""
@@ -26,38 +41,95 @@ def build(case):
     """Lattice, ghosts and operator of a case; returns (lattice, ghosts, operator, build_seconds)."""
     start = time.perf_counter()
     scene, kernel = SCENES[case.scene], KERNELS[case.kernel]
-    lat = lattice(case.L, case.H, case.n)
+    lat = lattice(case.L, case.H, case.n, case.jitter, case.seed)
     ghosts = scene.ghosts(case, lat, kernel.support(case.h)) if case.ghost else no_ghosts()
     op = assemble(lat, ghosts, kernel, case.laplacian, case.h, case.alpha, scene.edge_temperature(case))
     return lat, ghosts, op, time.perf_counter() - start
 
 
 def run_case(case):
-    """Run one case to t_end; T, the exact T and the error (percent of Ti) at every output time."""
+    """Run one case to t_end; T, the exact T and the error (percent of Ti) at every output time.
+
+    Raises RunFailure when dt exceeds the exact limit (status "refused") or the run becomes
+    unstable (status "unstable").
+    """
     scene = SCENES[case.scene]
     lat, ghosts, op, build_seconds = build(case)
     limits = stability.analyse(op.A, lat, case)
+    stepped = case.with_dt_from_limit(limits["dt_limit"]) if case.auto_dt else case
+    attrs = {
+        "title": f"sphstudy case {case.name()}",
+        "Conventions": "CF-1.11",
+        **case_attributes(case),
+        "dt_used": stepped.dt,
+        "dx": case.dx,
+        "h": case.h,
+        "n_particles": lat.x.size,
+        "n_interior": lat.interior.size,
+        "n_ghosts": ghosts.count,
+        "neighbours_min": int(op.neighbours.min()),
+        "neighbours_max": int(op.neighbours.max()),
+        "neighbours_mean": float(op.neighbours.mean()),
+        "n_steps": int(stepped.out_steps[-1]),
+        **limits,
+        "build_seconds": build_seconds,
+        "sphstudy_version": __version__,
+        **software_versions(),
+        **run_metadata(),
+    }
+    if stepped.dt > limits["dt_limit"] and not case.allow_unstable:
+        raise RunFailure(_refusal(stepped, limits), failure_record(attrs, "refused", _refusal(stepped, limits)))
+
     T0 = scene.initial(case, lat)
     interior = lat.interior
-    warm_up(case.integrator, op, T0[interior], case.dt)
+    band = (min(case.Ti, case.Tb), max(case.Ti, case.Tb))
+    tolerance = BAND_TOLERANCE * abs(case.Ti - case.Tb)
+    warm_up(case.integrator, op, T0[interior], stepped.dt)
     start = time.perf_counter()
-    states = integrate(case.integrator, op, T0[interior], case.dt, case.out_steps)
-    solve_seconds = time.perf_counter() - start
+    result = integrate(case.integrator, op, T0[interior], stepped.dt, stepped.out_steps, band, tolerance)
+    attrs["solve_seconds"] = time.perf_counter() - start
+    attrs["max_overshoot"] = result.overshoot
+    if result.failed_step:
+        t = result.failed_step * stepped.dt
+        what = ("a non-finite temperature" if not np.isfinite(result.overshoot) else
+                f"a temperature {result.overshoot:.3g} degC outside [{band[0]:g}, {band[1]:g}] degC")
+        reason = (f"unstable: {case.integrator} with dt = {stepped.dt:g} s produced {what} at step "
+                  f"{result.failed_step} (t = {t:g} s); exact limit {limits['dt_limit']:.6g} s")
+        raise RunFailure(reason, failure_record(attrs, "unstable", reason, result.failed_step, t))
+    return _result(case, scene, lat, T0, result.states, {"status": "completed", **attrs})
 
-    fields = np.tile(T0, (len(case.times), 1))
-    fields[:, interior] = states
-    x = lat.x[: lat.nx]
-    y = lat.y[:: lat.nx]
-    T = fields.reshape(len(case.times), lat.ny, lat.nx)
-    T_exact = np.stack([scene.exact(case, x, y, t) for t in case.times])
+
+def _refusal(case, limits):
+    return (f"refused: dt = {case.dt:g} s exceeds the exact {case.integrator} stability limit "
+            f"{limits['dt_limit']:.6g} s of this case (Monaghan-Cleary estimate "
+            f"{limits['dt_limit_monaghan_cleary']:.6g} s); use dt <= {limits['dt_limit']:.4g} s "
+            f"(dt = auto takes {case.dt_fraction:g} of the limit), an implicit integrator "
+            f"(crank_nicolson, backward_euler), or allow_unstable to run it anyway")
+
+
+def failure_record(attrs, status, reason, failed_step=0, failed_time=0.0):
+    """A dataset without fields, only the case's attributes and why it has no result."""
+    return xr.Dataset(attrs={**attrs, "status": status, "reason": reason,
+                             "failed_step": int(failed_step), "failed_time": float(failed_time)})
+
+
+def _result(case, scene, lat, T0, states, attrs):
+    """The result dataset: fields on (time, y, x) over the lattice sites, errors, attributes."""
+    nt = len(case.times)
+    fields = np.tile(T0, (nt, 1))
+    fields[:, lat.interior] = states
+    shape = (lat.ny, lat.nx)
+    px, py = lat.x.reshape(shape), lat.y.reshape(shape)
+    T = fields.reshape(nt, *shape)
+    T_exact = np.stack([scene.exact(case, px, py, t) for t in case.times])
     error = (T_exact - T) / case.Ti * 100.0
-    inside = error[:, 1:-1, 1:-1].reshape(len(case.times), -1)
+    inside = error[:, 1:-1, 1:-1].reshape(nt, -1)
     centre = error[:, centre_indices(lat.ny)][:, :, centre_indices(lat.nx)]
-
     field_dims = ("time", "y", "x")
-    ds = xr.Dataset(
+    return xr.Dataset(
         {
-            "T": (field_dims, T, {"long_name": "SPH temperature", "units": "degree_Celsius"}),
+            "T": (field_dims, T, {"long_name": "SPH temperature", "units": "degree_Celsius",
+                                  "coordinates": "x_position y_position"}),
             "T_exact": (field_dims, T_exact,
                         {"long_name": "analytical temperature", "units": "degree_Celsius"}),
             "error": (field_dims, error, {"long_name": "(T_exact - T) / Ti * 100", "units": "percent"}),
@@ -70,32 +142,13 @@ def run_case(case):
         },
         coords={
             "time": ("time", np.array(case.times), {"units": "s", "standard_name": "time"}),
-            "y": ("y", y, {"units": "cm", "long_name": "y position"}),
-            "x": ("x", x, {"units": "cm", "long_name": "x position"}),
+            "y": ("y", np.arange(lat.ny) * lat.dx, {"units": "cm", "long_name": "lattice y"}),
+            "x": ("x", np.arange(lat.nx) * lat.dx, {"units": "cm", "long_name": "lattice x"}),
+            "x_position": (("y", "x"), px, {"units": "cm", "long_name": "particle x (jittered)"}),
+            "y_position": (("y", "x"), py, {"units": "cm", "long_name": "particle y (jittered)"}),
         },
+        attrs=attrs,
     )
-    ds.attrs = {
-        "title": f"sphstudy case {case.name()}",
-        "Conventions": "CF-1.11",
-        "status": "completed",
-        **case_attributes(case),
-        "dx": case.dx,
-        "h": case.h,
-        "n_particles": lat.x.size,
-        "n_interior": interior.size,
-        "n_ghosts": ghosts.count,
-        "neighbours_min": int(op.neighbours.min()),
-        "neighbours_max": int(op.neighbours.max()),
-        "neighbours_mean": float(op.neighbours.mean()),
-        "n_steps": int(case.out_steps[-1]),
-        **limits,
-        "build_seconds": build_seconds,
-        "solve_seconds": solve_seconds,
-        "sphstudy_version": __version__,
-        **software_versions(),
-        **run_metadata(),
-    }
-    return ds
 
 
 def case_attributes(case):
