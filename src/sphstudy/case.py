@@ -120,7 +120,7 @@ class Case:
 
     def _output_times(self):
         if self.times is None:
-            times = [t for t in PAPER_TIMES if t < self.t_end] + [self.t_end]
+            times = list(default_times(self.t_end))
         else:
             try:
                 times = [float(t) for t in np.atleast_1d(self.times)]
@@ -183,7 +183,7 @@ class Case:
             if f.name in ("scene", "n", "h_over_dx", "ghost"):
                 continue
             value = getattr(self, f.name)
-            usual = self.replace(times=None).times if f.name == "times" else getattr(default, f.name)
+            usual = default_times(self.t_end) if f.name == "times" else getattr(default, f.name)
             if value != usual:
                 separator = "-" if isinstance(value, str) else ""
                 parts.append(f"{f.name}{separator}{canonical(value)}")
@@ -201,6 +201,11 @@ class Case:
             else:
                 args += [option, canonical(value)]
         return args
+
+
+def default_times(t_end):
+    """Output times when none are given: the paper's 1, 4, 8 s before t_end, and t_end."""
+    return tuple(t for t in PAPER_TIMES if t < t_end) + (float(t_end),)
 
 
 def _choice(name, value, allowed):
