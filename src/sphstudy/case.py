@@ -12,7 +12,7 @@ import numpy as np
 
 from .integrators import INTEGRATORS
 from .kernels import KERNELS
-from .operator import LAPLACIANS
+from .operator import LAPLACIANS, METHODS
 from .scenes import SCENES
 
 # The paper's output times (s); with times=None a case reports those up to t_end, and t_end.
@@ -23,6 +23,10 @@ STEP_TOLERANCE = 1e-9
 MAX_H_OVER_DX = 8.0
 # Jitter is a fraction of dx below 1/2, so a shifted particle stays inside its own lattice cell.
 MAX_JITTER = 0.5
+
+
+# Parameters that only SPH uses (the finite-difference method has no kernel).
+SPH_ONLY = ("h_over_dx", "ghost", "kernel", "laplacian")
 
 
 class CaseError(ValueError):
@@ -59,6 +63,7 @@ class Case:
     """One run of the study. Defaults: the paper's optimum, 41 x 41 particles, Euler, dt = 1 ms."""
 
     scene: str = "plate"
+    method: str = "sph"  # or "fd": the five-point finite-difference reference on the same lattice
     n: int = 41
     h_over_dx: float = 1.28
     ghost: bool = True
@@ -80,6 +85,7 @@ class Case:
 
     def __post_init__(self):
         _choice("scene", self.scene, SCENES)
+        _choice("method", self.method, METHODS)
         _choice("kernel", self.kernel, KERNELS)
         _choice("laplacian", self.laplacian, LAPLACIANS)
         _choice("integrator", self.integrator, INTEGRATORS)
@@ -113,10 +119,22 @@ class Case:
             raise CaseError(
                 f"H = {self.H!r} cm: must be a whole multiple (>= 2) of dx = L/(n-1) = {self.dx!r} cm"
             )
+        if self.method != "sph":
+            self._check_sph_parameters_unset()
         object.__setattr__(self, "times", self._output_times())
         if not self.auto_dt:
             for t in self.times:
                 _check_step_multiple("t_end" if t == self.t_end else "times", t, self.dt)
+
+    def _check_sph_parameters_unset(self):
+        """A method without kernels must not be given SPH's parameters: they would name files of
+        identical runs differently. Its regular lattice also excludes jitter."""
+        default = Case(scene=self.scene)
+        for name in SPH_ONLY + ("jitter",):
+            if getattr(self, name) != (False if name == "ghost" else getattr(default, name)):
+                allowed = "false" if name == "ghost" else repr(getattr(default, name))
+                raise CaseError(f"{name} = {getattr(self, name)!r}: not used by method {self.method}; "
+                                f"leave it at {allowed}")
 
     def _output_times(self):
         if self.times is None:
@@ -174,13 +192,18 @@ class Case:
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
 
     def name(self):
-        """Canonical file stem: the scene, the study axes n / h / ghost, then every parameter that
-        differs from its default as ``<name><value>``. One case, one name; adding a parameter with a
+        """Canonical file stem: the scene, the study axes n / h / ghost (or the method's name in place
+        of h / ghost), then every parameter that differs from its default as ``<name><value>``. One case, one name; adding a parameter with a
         default leaves the names of existing cases unchanged."""
-        parts = [self.scene, f"n{self.n}", f"h{canonical(self.h_over_dx)}", f"ghost{int(self.ghost)}"]
+        parts = [self.scene, f"n{self.n}"]
+        if self.method == "sph":
+            parts += [f"h{canonical(self.h_over_dx)}", f"ghost{int(self.ghost)}"]
+        else:
+            parts.append(self.method)
         default = Case(scene=self.scene)
         for f in dataclasses.fields(self):
-            if f.name in ("scene", "n", "h_over_dx", "ghost"):
+            if f.name in ("scene", "method", "n", "h_over_dx", "ghost") or (
+                    self.method != "sph" and f.name in SPH_ONLY):
                 continue
             value = getattr(self, f.name)
             usual = default_times(self.t_end) if f.name == "times" else getattr(default, f.name)

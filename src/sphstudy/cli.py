@@ -11,16 +11,18 @@ from pathlib import Path
 from .case import UNITS, Case, CaseError
 from .integrators import INTEGRATORS
 from .kernels import KERNELS
-from .operator import LAPLACIANS
+from .operator import LAPLACIANS, METHODS
 from .scenes import SCENES
 
 # Exit status of a run that was refused (dt above the stability limit) or stopped as unstable.
 FAILED = 3
 
-_CHOICES = {"scene": SCENES, "kernel": KERNELS, "laplacian": LAPLACIANS, "integrator": INTEGRATORS}
+_CHOICES = {"scene": SCENES, "method": METHODS, "kernel": KERNELS, "laplacian": LAPLACIANS,
+            "integrator": INTEGRATORS}
 
 _HELP = {
-    "scene": "benchmark scene", "n": "particles along x (dx = L / (n - 1))",
+    "scene": "benchmark scene", "method": "spatial method (fd: five-point reference, needs --no-ghost)",
+    "n": "particles along x (dx = L / (n - 1))",
     "h_over_dx": "smoothing length in units of dx", "ghost": "ghost (virtual) particles at the walls",
     "kernel": "smoothing kernel", "laplacian": "SPH Laplacian", "integrator": "time integrator",
     "dt": "time step, or 'auto'", "t_end": "end time", "times": "output times (t_end is always added)",

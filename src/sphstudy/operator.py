@@ -10,7 +10,10 @@ import numpy as np
 import scipy.sparse as sp
 
 from . import spmv
+from .kernels import KERNELS
 from .neighbours import pairs_within
+from .particles import no_ghosts
+from .scenes import SCENES
 
 
 def brookshaw(rx, ry, r, dwdr, volume, alpha):
@@ -35,19 +38,33 @@ class Operator:
     parts: tuple  # A split for the explicit integrators' hot loop (``spmv.plan``)
 
 
-def assemble_full(lat, ghosts, kernel, laplacian, h, alpha):
-    """Interior rows over all real columns: f = M @ T_real + c, with the ghosts folded in.
-
-    Returns (M, c, neighbours). A ghost g of particle s adds K_ig (T_i - offset_g - sign_g T_s).
-    """
-    rows = lat.interior
+def sph_pairs(lat, ghosts, kernel, laplacian, h, alpha):
+    """Interior particle q, neighbour p (real, or ghost numbered after the reals) and weight K_qp of
+    every SPH pair within the kernel's support."""
     px = np.concatenate([lat.x, ghosts.x])
     py = np.concatenate([lat.y, ghosts.y])
+    rows = lat.interior
     qi, pj = pairs_within(lat.x[rows], lat.y[rows], px, py, kernel.support(h))
     rx, ry = lat.x[rows][qi] - px[pj], lat.y[rows][qi] - py[pj]
     r = np.hypot(rx, ry)
-    K = LAPLACIANS[laplacian](rx, ry, r, kernel.dwdr(r, h), lat.volume, alpha)
+    return qi, pj, LAPLACIANS[laplacian](rx, ry, r, kernel.dwdr(r, h), lat.volume, alpha)
 
+
+def five_point_pairs(lat, alpha):
+    """The finite-difference reference: K = -alpha / dx^2 to each of the four lattice neighbours,
+    so f_i = alpha (T_E + T_W + T_N + T_S - 4 T_i) / dx^2 (second order, regular lattice only)."""
+    rows = lat.interior
+    # 1.2 dx reaches the four neighbours at dx and not the diagonals at 1.41 dx.
+    qi, pj = pairs_within(lat.x[rows], lat.y[rows], lat.x, lat.y, 1.2 * lat.dx)
+    return qi, pj, np.full(qi.size, -alpha / lat.dx**2)
+
+
+def fold(lat, ghosts, qi, pj, K):
+    """Interior rows over all real columns, f = M @ T_real + c, from pair weights f_q = sum K (T_q - T_p).
+
+    Returns (M, c, neighbours). A ghost g of particle s adds K_qg (T_q - offset_g - sign_g T_s).
+    """
+    rows = lat.interior
     n_real = lat.x.size
     is_ghost = pj >= n_real
     g = pj[is_ghost] - n_real
@@ -66,11 +83,38 @@ def assemble_full(lat, ghosts, kernel, laplacian, h, alpha):
     return M, c, np.bincount(qi, minlength=rows.size)
 
 
-def assemble(lat, ghosts, kernel, laplacian, h, alpha, edge_temperature):
+def assemble_full(lat, ghosts, kernel, laplacian, h, alpha):
+    """The SPH operator's interior rows over all real columns: (M, c, neighbours) of ``fold``."""
+    return fold(lat, ghosts, *sph_pairs(lat, ghosts, kernel, laplacian, h, alpha))
+
+
+def restrict(lat, M, c, neighbours, edge_temperature):
     """The operator on the interior unknowns, with the edge particles at ``edge_temperature``."""
-    M, c, neighbours = assemble_full(lat, ghosts, kernel, laplacian, h, alpha)
     edge = np.flatnonzero(lat.on_edge)
     A = M[:, lat.interior].tocsr()
     b = M[:, edge] @ np.full(edge.size, float(edge_temperature)) + c
     A.sort_indices()
     return Operator(A=A, b=b, neighbours=neighbours, parts=spmv.plan(A))
+
+
+def assemble(lat, ghosts, kernel, laplacian, h, alpha, edge_temperature):
+    """The SPH operator on the interior unknowns, with the edge particles at ``edge_temperature``."""
+    return restrict(lat, *assemble_full(lat, ghosts, kernel, laplacian, h, alpha), edge_temperature)
+
+
+def sph_method(case, lat):
+    """(operator, ghosts) of SPH: the case's kernel and Laplacian, with ghosts if asked for."""
+    scene, kernel = SCENES[case.scene], KERNELS[case.kernel]
+    ghosts = scene.ghosts(case, lat, kernel.support(case.h)) if case.ghost else no_ghosts()
+    op = assemble(lat, ghosts, kernel, case.laplacian, case.h, case.alpha, scene.edge_temperature(case))
+    return op, ghosts
+
+
+def fd_method(case, lat):
+    """(operator, no ghosts) of the five-point finite-difference reference on the same lattice."""
+    M, c, neighbours = fold(lat, no_ghosts(), *five_point_pairs(lat, case.alpha))
+    return restrict(lat, M, c, neighbours, SCENES[case.scene].edge_temperature(case)), no_ghosts()
+
+
+# Spatial methods: name -> (case, lattice) -> (operator, ghosts).
+METHODS = {"sph": sph_method, "fd": fd_method}

@@ -13,9 +13,8 @@ import xarray as xr
 from . import __version__, stability
 from .case import UNITS
 from .integrators import integrate, warm_up
-from .kernels import KERNELS
-from .operator import assemble
-from .particles import lattice, no_ghosts
+from .operator import METHODS
+from .particles import lattice
 from .provenance import run_metadata, software_versions
 from .scenes import SCENES
 
@@ -40,10 +39,8 @@ def centre_indices(count):
 def build(case):
     """Lattice, ghosts and operator of a case; returns (lattice, ghosts, operator, build_seconds)."""
     start = time.perf_counter()
-    scene, kernel = SCENES[case.scene], KERNELS[case.kernel]
     lat = lattice(case.L, case.H, case.n, case.jitter, case.seed)
-    ghosts = scene.ghosts(case, lat, kernel.support(case.h)) if case.ghost else no_ghosts()
-    op = assemble(lat, ghosts, kernel, case.laplacian, case.h, case.alpha, scene.edge_temperature(case))
+    op, ghosts = METHODS[case.method](case, lat)
     return lat, ghosts, op, time.perf_counter() - start
 
 
