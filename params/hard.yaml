@@ -4,7 +4,6 @@
 # maximum-principle band), refused (dt above the exact limit, not run). Figure:
 # results/hard/stability_map.png (dt / exact limit against integrator, outcome marked).
 name: hard
-grid: {}
 fixed:
   n: 41
   h_over_dx: 1.28

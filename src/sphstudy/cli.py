@@ -106,6 +106,59 @@ def _run(args):
         print(f"  written to {output}")
 
 
+def _warm(args):
+    """Compile (or load from numba's cache) every integrator's loops on a tiny case, once before a
+    study's parallel jobs, so that they only read the cache."""
+    from . import run_case
+
+    for integrator in INTEGRATORS:
+        run_case(Case(n=11, t_end=0.01, integrator=integrator))
+    print(f"numba cache warm for {', '.join(INTEGRATORS)}")
+
+
+def _table(args):
+    from . import study
+
+    table = study.build_table(study.load_study(args.config), args.cases)
+    study.write_table(table, args.output, csv=args.csv, optimum=args.optimum)
+    print(f"{table.case.size} cases on {dict(table.case.sizes)}, written to {args.output}")
+    if args.optimum:
+        print(study.optimum_frame(table).to_string(index=False))
+
+
+def _figures(args):
+    from . import plots, study
+
+    names = study.PAPER_FIGURES if args.only is None else args.only
+    for path in plots.make_figures(study.load_table(args.table), names, args.cases,
+                                   args.benchmarks, args.output):
+        print(f"written {path}")
+
+
+def _add_study_commands(sub):
+    """The study subcommands: warm, table, figures (the Snakefile's jobs)."""
+    warm = sub.add_parser("warm", help="compile the jitted loops once, before parallel jobs")
+    warm.set_defaults(handler=_warm)
+    table = sub.add_parser("table", help="gather a study's case files into its table (netCDF, CSV)")
+    table.add_argument("config", help="study config (YAML, the format of params/study.yaml)")
+    table.add_argument("--cases", default="results/cases", help="folder of the case files "
+                       "(default: results/cases)")
+    table.add_argument("-o", "--output", required=True, help="netCDF table to write (errors.nc)")
+    table.add_argument("--csv", help="also write the table's rows (one per case and time) to this CSV")
+    table.add_argument("--optimum", help="also write the located optimum to this CSV")
+    table.set_defaults(handler=_table)
+    figures = sub.add_parser("figures", help="draw a study's figures from its table")
+    figures.add_argument("table", help="the study table (errors.nc) or the folder holding it")
+    figures.add_argument("--cases", default="results/cases", help="folder of the case files "
+                         "(default: results/cases)")
+    figures.add_argument("--benchmarks", default="results/benchmarks", help="folder of Snakemake's "
+                         "benchmark files, <case>.tsv (default: results/benchmarks)")
+    figures.add_argument("-o", "--output", required=True, help="folder to write the figures to")
+    figures.add_argument("--only", nargs="*", help="figures to draw, of fig3_error_vs_h, contours, "
+                         "timing, speed_vs_error, stability_map (default: the first four)")
+    figures.set_defaults(handler=_figures)
+
+
 def parser():
     """The argument parser of ``sphstudy``."""
     top = argparse.ArgumentParser(prog="sphstudy", description=__doc__.splitlines()[0])
@@ -120,6 +173,7 @@ def parser():
                           "attribute 'refused' / 'unstable') to the output and exit 0, for studies; "
                           f"otherwise such a case writes nothing and exits with status {FAILED}")
     run.set_defaults(handler=_run)
+    _add_study_commands(sub)
     return top
 
 

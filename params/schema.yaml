@@ -1,0 +1,62 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+title: sphstudy study config
+description: >-
+  the keys name, grid, fixed, cases and figures (README, "The study"). Parameter names and values
+  are checked by building every Case, so this schema holds no list of parameters.
+type: object
+additionalProperties: false
+required: [name]
+anyOf:
+  - required: [grid]
+  - required: [cases]
+properties:
+  name:
+    description: "a folder name (letters, digits, '_', '.', '-'; not cases, logs or benchmarks): gathered outputs go to results/<name>/"
+    type: string
+    pattern: "^[A-Za-z0-9][A-Za-z0-9_.-]*$"
+    not: {enum: [cases, logs, benchmarks]}
+  grid:
+    description: "a mapping of Case parameters to sweep; the study runs the full Cartesian product of their values"
+    type: object
+    minProperties: 1
+    additionalProperties:
+      description: "a list of values, or a range {start, stop, step} (start, start + step, ... up to stop)"
+      anyOf:
+        - type: array
+          minItems: 1
+          items: {$ref: "#/$defs/value"}
+        - $ref: "#/$defs/range"
+  fixed:
+    description: a mapping of Case parameters applied to every case
+    type: object
+    additionalProperties: {$ref: "#/$defs/value"}
+  cases:
+    description: "a list of extra single cases, each a mapping of Case parameters merged over fixed, plus optional text expect and note kept for reports"
+    type: array
+    items:
+      type: object
+      minProperties: 1
+      properties:
+        expect: {type: string, description: "text: the outcome expected (kept for reports)"}
+        note: {type: string, description: "text: why the case is there (kept for reports)"}
+      additionalProperties: {$ref: "#/$defs/value"}
+  figures:
+    description: "a list of gathered figures to make (default: the first four, the paper's); [] makes only the table"
+    type: array
+    uniqueItems: true
+    items:
+      enum: [fig3_error_vs_h, contours, timing, speed_vs_error, stability_map]
+$defs:
+  value:
+    description: "a number written as one, not as text: YAML reads 1e-3 as text, so write 1.0e-3 or 0.001"
+    not:
+      type: string
+      pattern: "^[-+]?([0-9]+[.]?[0-9]*|[.][0-9]+)([eE][-+]?[0-9]+)?$"
+  range:
+    type: object
+    additionalProperties: false
+    required: [start, stop, step]
+    properties:
+      start: {type: number}
+      stop: {type: number}
+      step: {type: number, exclusiveMinimum: 0}

@@ -1,0 +1,4 @@
+# Snakemake's default workflow profile (found next to the Snakefile; skip with --workflow-profile none).
+rerun-incomplete: true  # a killed study resumes with the next `snakemake`, remaking half-written outputs
+cores: all              # `snakemake` alone uses every core; -j2 on the command line overrides it
+show-failed-logs: true  # print the log of a failed job
