@@ -176,6 +176,18 @@ def test_list_table_figures(runs_folder, tmp_path):
 
     table = study.make_table(load_runs(runs_folder), ["ghost", "dt"])
     written = plots.make_figures(table, ["speed_vs_error", "stability_map"], None, None, tmp_path)
-    assert [p.name for p in written] == ["speed_vs_error.png", "stability_map.png"]
+    assert [p.name for p in written] == ["speed_vs_error.csv", "speed_vs_error.png", "stability_map.png"]
     with pytest.raises(study.ConfigError, match="fig3_error_vs_h needs a grid over h_over_dx"):
         plots.make_figures(table, ["fig3_error_vs_h"], None, None, tmp_path)
+
+
+def test_pareto_front_keeps_only_undominated_cases():
+    """Errors 1, 2, 3, 4 with times 5, 6, 1, 1: (1, 5) and (3, 1) are on the front; (2, 6) is beaten
+    by (1, 5) on both counts and (4, 1) by (3, 1) on error at equal time."""
+    table = xr.Dataset(
+        {"max_abs_error": (("case", "time"), [[1.0], [2.0], [3.0], [4.0]]),
+         "solve_seconds": ("case", [5.0, 6.0, 1.0, 1.0]),
+         "status": ("case", ["completed"] * 4)},
+        coords={"case": ["a", "b", "c", "d"], "n": ("case", [21, 21, 41, 41]), "time": [8.0]})
+    frame = study.speed_frame(table)
+    assert set(frame.case[frame.pareto]) == {"a", "c"}

@@ -191,31 +191,41 @@ class Case:
         """The parameters as a plain dict (times as a tuple of floats)."""
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
 
+    def changes(self):
+        """The parameters that differ from their defaults ({name: value}, in field order); output
+        times count as default when they are the paper's times up to t_end."""
+        default = Case(scene=self.scene)
+        changed = {}
+        for name, value in self.parameters().items():
+            usual = default_times(self.t_end) if name == "times" else getattr(default, name)
+            if value != usual:
+                changed[name] = value
+        return changed
+
     def name(self):
         """Canonical file stem: the scene, the study axes n / h / ghost (or the method's name in place
-        of h / ghost), then every parameter that differs from its default as ``<name><value>``. One case, one name; adding a parameter with a
-        default leaves the names of existing cases unchanged."""
+        of h / ghost), then every other parameter that differs from its default as
+        ``<name><value>``. One case, one name; adding a parameter with a default leaves the names of
+        existing cases unchanged."""
         parts = [self.scene, f"n{self.n}"]
         if self.method == "sph":
             parts += [f"h{canonical(self.h_over_dx)}", f"ghost{int(self.ghost)}"]
         else:
             parts.append(self.method)
-        default = Case(scene=self.scene)
-        for f in dataclasses.fields(self):
-            if f.name in ("scene", "method", "n", "h_over_dx", "ghost") or (
-                    self.method != "sph" and f.name in SPH_ONLY):
+        for name, value in self.changes().items():
+            if name in ("scene", "method", "n", "h_over_dx", "ghost") or (
+                    self.method != "sph" and name in SPH_ONLY):
                 continue
-            value = getattr(self, f.name)
-            usual = default_times(self.t_end) if f.name == "times" else getattr(default, f.name)
-            if value != usual:
-                separator = "-" if isinstance(value, str) else ""
-                parts.append(f"{f.name}{separator}{canonical(value)}")
+            separator = "-" if isinstance(value, str) else ""
+            parts.append(f"{name}{separator}{canonical(value)}")
         return "_".join(parts)
 
     def cli_args(self):
-        """The ``sphstudy run`` options that reproduce this case."""
+        """The ``sphstudy run`` options that reproduce this case: those of the parameters that differ
+        from their defaults, so a new parameter with a default leaves every existing command as it
+        was (and Snakemake does not rerun the cases for it)."""
         args = []
-        for name, value in self.parameters().items():
+        for name, value in self.changes().items():
             option = "--" + name.replace("_", "-")
             if isinstance(value, bool):
                 args.append(option if value else "--no-" + name.replace("_", "-"))

@@ -67,3 +67,9 @@ def pairs_within(qx, qy, px, py, reach):
     pj = np.empty(total, np.int64)
     _search(qx, qy, px, py, reach, x0, y0, ncx, ncy, order, start, False, qi, pj)
     return qi, pj
+
+
+def warm_up():
+    """Load (or compile) the search's loops on a tiny input, so that timing a build excludes it."""
+    points = np.array([0.0, 1.0])
+    pairs_within(points, points, points, points, 1.5)

@@ -44,6 +44,10 @@ def make_figures(table, names, cases_dir, benchmarks_dir, folder):
             frame = study.timing_frame(table, benchmarks_dir)
             frame.to_csv(paths[0], index=False)
             timing(frame, paths[1])
+        elif name == "speed_vs_error":
+            frame = study.speed_frame(table)
+            frame.to_csv(paths[0], index=False)
+            speed_vs_error(table, frame, paths[1])
         else:
             FIGURE_FUNCTIONS[name](table, paths[0])
         written += paths
@@ -195,13 +199,11 @@ def timing(frame, path):
     _save(fig, path)
 
 
-def speed_vs_error(table, path):
-    """Solve time against max |error| at each case's t_end for every completed case: one colour per
-    combination of the swept text and true/false parameters (ghost, method, integrator, ...), one
-    marker per resolution n; the numeric parameters (h/dx, dt, ...) vary within a colour."""
+def speed_vs_error(table, frame, path):
+    """Solve time against max |error| at each case's t_end for every completed case (rows of
+    ``study.speed_frame``): one colour per combination of the swept text and true/false parameters
+    (ghost, method, integrator, ...), one marker per resolution n; the Pareto front as a line."""
     series = [a for a in study.case_axes(table) if table[a].dtype.kind in "bOUS"]
-    frame = study.final_rows(table, ["n", *series, "status", "max_abs_error", "solve_seconds"])
-    frame = frame[frame.status == "completed"]
     markers = dict(zip(sorted(frame.n.unique()), "osD^vP*"))
     fig, ax = plt.subplots(figsize=(8.0, 5.0), layout="constrained")
     groups = frame.groupby(series, sort=False) if series else [((), frame)]
@@ -210,6 +212,9 @@ def speed_vs_error(table, path):
         for n, points in rows.groupby("n"):
             ax.scatter(points.max_abs_error, points.solve_seconds, marker=markers[n], color=f"C{k}",
                        alpha=0.8, label=label if n == rows.n.min() else None)
+    front = frame[frame.pareto]
+    ax.step(front.max_abs_error, front.solve_seconds, where="post", color="k", lw=1, alpha=0.6,
+            label="Pareto front (nothing both faster and more accurate)")
     for n, marker in markers.items():
         ax.scatter([], [], marker=marker, color="0.5", label=f"n = {n}")
     ax.set_xscale("log")
@@ -255,5 +260,4 @@ def stability_map(table, path):
     _save(fig, path)
 
 
-FIGURE_FUNCTIONS = {"fig3_error_vs_h": fig3_error_vs_h, "speed_vs_error": speed_vs_error,
-                    "stability_map": stability_map}
+FIGURE_FUNCTIONS = {"fig3_error_vs_h": fig3_error_vs_h, "stability_map": stability_map}

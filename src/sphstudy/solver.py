@@ -10,7 +10,7 @@ import time
 import numpy as np
 import xarray as xr
 
-from . import __version__, stability
+from . import __version__, neighbours, stability
 from .case import UNITS
 from .integrators import integrate, warm_up
 from .operator import METHODS
@@ -37,7 +37,9 @@ def centre_indices(count):
 
 
 def build(case):
-    """Lattice, ghosts and operator of a case; returns (lattice, ghosts, operator, build_seconds)."""
+    """Lattice, ghosts and operator of a case; returns (lattice, ghosts, operator, build_seconds),
+    the seconds excluding the one-off load of the compiled neighbour search."""
+    neighbours.warm_up()
     start = time.perf_counter()
     lat = lattice(case.L, case.H, case.n, case.jitter, case.seed)
     op, ghosts = METHODS[case.method](case, lat)

@@ -420,6 +420,16 @@ def load_table(path_or_folder):
     return xr.load_dataset(path / "errors.nc" if path.is_dir() else path, engine="netcdf4")
 
 
+def speed_frame(table):
+    """One row per completed case: its swept parameters, max |error| at t_end and solve time, and
+    ``pareto``: no other case is both at least as accurate and faster (the front a user picks from)."""
+    names = dict.fromkeys(["case", "n", *case_axes(table), "status", "max_abs_error", "solve_seconds"])
+    frame = final_rows(table, list(names))
+    frame = frame[frame.status == "completed"].sort_values(["max_abs_error", "solve_seconds"])
+    fastest_so_far = frame.solve_seconds.cummin().shift(fill_value=np.inf)
+    return frame.assign(pareto=(frame.solve_seconds < fastest_so_far).to_numpy()).reset_index(drop=True)
+
+
 def timing_frame(table, benchmarks):
     """Ghosts vs no ghosts at the optimum vs conventional SPH, for every combination of the axes
     other than h_over_dx and ghost: measured solve, build and whole-job seconds (the job's wall time
@@ -458,7 +468,7 @@ def figure_files(names, times):
         "fig3_error_vs_h": ["fig3_error_vs_h.png"],
         "contours": [f"contours_t{canonical(t)}.png" for t in times],
         "timing": ["timing.csv", "timing.png"],
-        "speed_vs_error": ["speed_vs_error.png"],
+        "speed_vs_error": ["speed_vs_error.csv", "speed_vs_error.png"],
         "stability_map": ["stability_map.png"],
     }
     unknown = [name for name in names if name not in files]
