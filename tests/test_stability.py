@@ -79,7 +79,7 @@ def test_bad_n_and_h_are_named(n, h):
 def test_valid_cases_round_trip_through_the_cli(n, h, ghost, dt, jitter):
     case = Case(n=n, h_over_dx=h, ghost=ghost, dt=dt, jitter=jitter)
     assert case_from_args(parser().parse_args(["run", *case.cli_args()])) == case
-    assert case.replace(h_over_dx=np.nextafter(h, 9.0)).name() != case.name()
+    assert case.replace(h_over_dx=np.nextafter(h, 0.0)).name() != case.name()
 
 
 def test_refusal_names_both_limits_and_suggests_remedies():

@@ -4,10 +4,11 @@ integration").
 The explicit schemes are numba loops around the stencil-plus-CSR product of ``spmv`` (no
 temporaries per step); the implicit ones factorise their matrix once per case with SuperLU.
 
-Every step is checked against the maximum principle: a stable conduction solution stays within
+The state is checked against the maximum principle: a stable conduction solution stays within
 [lo, hi] = [min(Ti, Tb), max(Ti, Tb)] up to round-off. The largest excursion beyond that band is
-returned; an explicit scheme stops at the first step whose excursion exceeds ``tolerance`` (or is not
-finite), since for it that is the onset of instability. The implicit schemes are unconditionally
+returned; an explicit scheme (checked every CHECK_EVERY steps and at every output) stops at the
+first check whose excursion exceeds ``tolerance`` (or is not finite), since for it that is the
+onset of instability. The implicit schemes are unconditionally
 stable and stop only on non-finite values: Crank-Nicolson's bounded ringing leaves the band legally.
 """
 from typing import NamedTuple
@@ -20,6 +21,12 @@ from numba import njit
 from .spmv import apply
 
 
+# The explicit loops check the band every CHECK_EVERY steps and at every output step: a blow-up
+# grows by a factor > 1 per step, so it is caught within a few steps of its onset, while the scan
+# costs an eighth of what it would every step (it was half of a step at n = 41).
+CHECK_EVERY = 8
+
+
 class Integration(NamedTuple):
     """Result of a run: states at the output steps reached, the step at which the run was stopped
     (0 if it completed), and the largest excursion beyond [lo, hi] seen (degree_Celsius)."""
@@ -29,16 +36,19 @@ class Integration(NamedTuple):
     overshoot: float
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath={"reassoc", "nsz", "contract"})  # no nnan / ninf: the sum must see them
 def _excess(u, lo, hi):
-    """Largest distance of u outside [lo, hi]; inf if any value is not finite."""
-    worst = 0.0
+    """Largest distance of u outside [lo, hi]; inf if any value is not finite (which makes the sum
+    non-finite)."""
+    smallest, largest, total = np.inf, -np.inf, 0.0
     for i in range(u.size):
         v = u[i]
-        if not np.isfinite(v):
-            return np.inf
-        worst = max(worst, v - hi, lo - v)
-    return worst
+        smallest = v if v < smallest else smallest
+        largest = v if v > largest else largest
+        total += v
+    if not np.isfinite(total):
+        return np.inf
+    return max(0.0, largest - hi, lo - smallest)
 
 
 @njit(cache=True)
@@ -53,10 +63,11 @@ def _euler(parts, b, u0, dt, out_steps, lo, hi, tolerance):
         apply(parts, b, u, f)
         for i in range(u.size):
             u[i] += dt * f[i]
-        excess = _excess(u, lo, hi)
-        worst = max(worst, excess)
-        if excess > tolerance:
-            return snapshots[:k_out], step, worst
+        if step % CHECK_EVERY == 0 or step == out_steps[k_out]:
+            excess = _excess(u, lo, hi)
+            worst = max(worst, excess)
+            if excess > tolerance:
+                return snapshots[:k_out], step, worst
         if step == out_steps[k_out]:
             snapshots[k_out] = u
             k_out += 1
@@ -80,10 +91,11 @@ def _leapfrog(parts, b, u0, dt, out_steps, lo, hi, tolerance):
         apply(parts, b, u, f)
         for i in range(u.size):
             half[i] += dt * f[i]
-        excess = _excess(u, lo, hi)
-        worst = max(worst, excess)
-        if excess > tolerance:
-            return snapshots[:k_out], step, worst
+        if step % CHECK_EVERY == 0 or step == out_steps[k_out]:
+            excess = _excess(u, lo, hi)
+            worst = max(worst, excess)
+            if excess > tolerance:
+                return snapshots[:k_out], step, worst
         if step == out_steps[k_out]:
             snapshots[k_out] = u
             k_out += 1
@@ -113,10 +125,11 @@ def _rk4(parts, b, u0, dt, out_steps, lo, hi, tolerance):
         apply(parts, b, stage, k4)
         for i in range(n):
             u[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-        excess = _excess(u, lo, hi)
-        worst = max(worst, excess)
-        if excess > tolerance:
-            return snapshots[:k_out], step, worst
+        if step % CHECK_EVERY == 0 or step == out_steps[k_out]:
+            excess = _excess(u, lo, hi)
+            worst = max(worst, excess)
+            if excess > tolerance:
+                return snapshots[:k_out], step, worst
         if step == out_steps[k_out]:
             snapshots[k_out] = u
             k_out += 1

@@ -92,8 +92,8 @@ def run_case(case):
         t = result.failed_step * stepped.dt
         what = ("a non-finite temperature" if not np.isfinite(result.overshoot) else
                 f"a temperature {result.overshoot:.3g} degC outside [{band[0]:g}, {band[1]:g}] degC")
-        reason = (f"unstable: {case.integrator} with dt = {stepped.dt:g} s produced {what} at step "
-                  f"{result.failed_step} (t = {t:g} s); exact limit {limits['dt_limit']:.6g} s")
+        reason = (f"unstable: {case.integrator} with dt = {stepped.dt:g} s produced {what}, found at "
+                  f"step {result.failed_step} (t = {t:g} s); exact limit {limits['dt_limit']:.6g} s")
         raise RunFailure(reason, failure_record(attrs, "unstable", reason, result.failed_step, t))
     return _result(case, scene, lat, T0, result.states, {"status": "completed", **attrs})
 
