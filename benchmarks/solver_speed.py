@@ -13,6 +13,7 @@ import sys
 import tempfile
 import time
 
+import numba
 import numpy as np
 
 import sphstudy
@@ -35,6 +36,7 @@ def main():
     p.add_argument("--steps", type=int, default=8000)
     p.add_argument("--repeats", type=int, default=3)
     args = p.parse_args()
+    numba.set_num_threads(1)
     dt = 0.001
     case = sphstudy.Case(n=args.n, t_end=args.steps * dt)
     lat, ghosts, op, build_seconds = build(case)
@@ -49,7 +51,7 @@ def main():
         return u
 
     baseline = best_of(args.repeats, scipy_loop)
-    difference = np.abs(scipy_loop() - integrate("euler", op, u0, dt, [args.steps])[-1]).max()
+    difference = np.abs(scipy_loop() - integrate("euler", op, u0, dt, [args.steps]).states[-1]).max()
     build_best = best_of(args.repeats, lambda: build(case))
 
     with tempfile.TemporaryDirectory() as folder:
@@ -69,8 +71,9 @@ def main():
     print(f"operator build (search + assembly + split): {build_best:.4f} s")
     print(f"whole `sphstudy run` process, warm cache: {job:.3f} s")
     print(f"interactions per second: ours {interactions / ours:.3g}, scipy {interactions / baseline:.3g}")
-    print(f"bytes moved per step (ours, lower bound): ~{8 * (3 * op.A.shape[0]):.3g} for the stencil part"
-          f" + 20 per CSR nonzero; flops per step {2 * op.A.nnz:.3g}")
+    corrections = op.parts[6].size
+    print(f"bytes moved per product (ours, lower bound): {24 * op.A.shape[0] + 12 * corrections:.3g} "
+          f"(u, b, f once each + {corrections} correction nonzeros); flops per step {2 * op.A.nnz:.3g}")
 
 
 if __name__ == "__main__":
