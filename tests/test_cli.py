@@ -69,3 +69,23 @@ def test_second_process_loads_numba_cache():
         result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True)
     stats = json.loads(result.stdout.strip().splitlines()[-1])
     assert all(hits >= 1 and misses == 0 for hits, misses in stats), stats
+
+
+def test_numba_cache_folder_follows_every_jitted_source(tmp_path, monkeypatch):
+    """An edit of a callee (spmv.py) must not leave its callers' cached code in use."""
+    import shutil
+    from pathlib import Path
+
+    import sphstudy
+    from sphstudy.jit_cache import JITTED_MODULES, cache_dir
+
+    for name in JITTED_MODULES:
+        shutil.copy(Path(sphstudy.__file__).parent / name, tmp_path / name)
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    before = cache_dir(tmp_path)
+    with open(tmp_path / "spmv.py", "a") as handle:
+        handle.write("# edited\n")
+    after = cache_dir(tmp_path)
+    assert before != after and before.parent == after.parent == tmp_path / "__pycache__"
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "elsewhere"))
+    assert cache_dir(tmp_path).parent == tmp_path / "elsewhere"
