@@ -11,7 +11,6 @@ import platform
 import subprocess
 import sys
 import tempfile
-import time
 
 import numba
 import numpy as np
@@ -19,15 +18,7 @@ import numpy as np
 import sphstudy
 from sphstudy.integrators import integrate, warm_up
 from sphstudy.solver import build
-
-
-def best_of(repeats, fn):
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
+from stepping import best_of  # the sibling benchmark (this folder is on sys.path when run)
 
 
 def main():
