@@ -77,7 +77,8 @@ def run_case(case):
         **run_metadata(),
     }
     if stepped.dt > limits["dt_limit"] and not case.allow_unstable:
-        raise RunFailure(_refusal(stepped, limits), failure_record(attrs, "refused", _refusal(stepped, limits)))
+        reason = _refusal(stepped, limits)
+        raise RunFailure(reason, failure_record(attrs, "refused", reason))
 
     T0 = scene.initial(case, lat)
     interior = lat.interior
