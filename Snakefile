@@ -13,6 +13,10 @@ import sphstudy
 import yaml
 from sphstudy import study
 
+# Jobs run the package with Snakemake's own interpreter, which imports it above: no wrapper script
+# (a pyenv shim alone costs 0.08 s a job) and no other environment.
+SPHSTUDY = f"{shlex.quote(sys.executable)} -m sphstudy"
+
 if not config:
     configfile: str(Path(workflow.basedir, "params", "study.yaml"))
 
@@ -42,7 +46,7 @@ rule warm_numba_cache:
     log:
         "results/logs/warm_numba_cache.log",
     shell:
-        "sphstudy warm > {log} 2>&1 && touch {output}"
+        "{SPHSTUDY} warm > {log} 2>&1 && touch {output}"
 
 
 rule case:
@@ -59,7 +63,7 @@ rule case:
         version=sphstudy.__version__,
     threads: 1
     shell:
-        "sphstudy run {params.args} --threads {threads} --record-failure -o {output} > {log} 2>&1"
+        "{SPHSTUDY} run {params.args} --threads {threads} --record-failure -o {output} > {log} 2>&1"
 
 
 rule study_config:
@@ -84,7 +88,7 @@ rule table:
     log:
         f"results/logs/{STUDY.name}/table.log",
     shell:
-        "sphstudy table {input.config} --cases results/cases -o {output.table} --csv {output.csv}"
+        "{SPHSTUDY} table {input.config} --cases results/cases -o {output.table} --csv {output.csv}"
         " --optimum {output.optimum} > {log} 2>&1"
 
 
@@ -103,5 +107,5 @@ if FIGURES:
             folder=lambda wildcards, output: Path(output[0]).parent,
             names=" ".join(FIGURES),
         shell:
-            "sphstudy figures {input.table} --cases results/cases --benchmarks results/benchmarks"
+            "{SPHSTUDY} figures {input.table} --cases results/cases --benchmarks results/benchmarks"
             " -o {params.folder} --only {params.names} > {log} 2>&1"

@@ -1,16 +1,14 @@
-"""Solver speed for issue 2: ours vs a scipy.sparse CSR loop in one process, plus whole-job time.
+"""Solver speed for issue 2: ours vs a scipy.sparse CSR loop in one process.
 
 Run:  python benchmarks/solver_speed.py [--n 41] [--steps 8000]
 Prints: solve time of our Euler stepping and of the same stepping with scipy's CSR product
-(u = u + dt (A @ u + b)), their ratio, the operator's build time, the warm-cache wall time of the
-`sphstudy run` process, and particle-neighbour interactions per second.
+(u = u + dt (A @ u + b)), their ratio, the operator's build time and particle-neighbour
+interactions per second. The whole `sphstudy run` process: benchmarks/job_overhead.py.
 """
 import argparse
 import os
 import platform
-import subprocess
 import sys
-import tempfile
 
 import numba
 import numpy as np
@@ -45,11 +43,6 @@ def main():
     difference = np.abs(scipy_loop() - integrate("euler", op, u0, dt, [args.steps]).states[-1]).max()
     build_best = best_of(args.repeats, lambda: build(case))
 
-    with tempfile.TemporaryDirectory() as folder:
-        command = ["sphstudy", "run", "--n", str(args.n), "--t-end", str(args.steps * dt), "-q",
-                   "-o", os.path.join(folder, "case.nc")]
-        subprocess.run(command, check=True)  # warms the cache
-        job = best_of(args.repeats, lambda: subprocess.run(command, check=True))
 
     interactions = op.A.nnz * args.steps
     print(f"machine: {platform.node()} {platform.machine()} {platform.processor() or ''}, "
@@ -60,7 +53,6 @@ def main():
     print(f"scipy.sparse CSR loop:        {baseline:.4f} s   ratio ours/scipy = {ours / baseline:.3f}"
           f" (max |difference| {difference:.2e} degC)")
     print(f"operator build (search + assembly + split): {build_best:.4f} s")
-    print(f"whole `sphstudy run` process, warm cache: {job:.3f} s")
     print(f"interactions per second: ours {interactions / ours:.3g}, scipy {interactions / baseline:.3g}")
     corrections = op.parts[6].size
     print(f"bytes moved per product (ours, lower bound): {24 * op.A.shape[0] + 12 * corrections:.3g} "

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from sphstudy import Case, run_case, write_case
+from sphstudy import Case, read_case, run_case, solve, write_case
 from sphstudy.cli import main
 
 
@@ -41,18 +41,50 @@ def test_bad_input_one_line_exit_2_no_file(tmp_path, bad):
     assert not out.exists()
 
 
-def test_interrupted_write_leaves_no_file(tmp_path, monkeypatch):
-    ds = run_case(Case(n=11, t_end=1.0))
+def test_written_case_reads_back_as_its_dataset(tmp_path):
+    """Our netCDF4 writer against xarray's reader: the file gives back exactly ``to_xarray()``."""
+    data = solve(Case(n=11, h_over_dx=1.5, t_end=4.0))  # two times: netCDF gives one back as a scalar
+    read = read_case(write_case(data, tmp_path / "case.nc"))
+    xr.testing.assert_identical(read, data.to_xarray())
+    assert set(read.coords) == {"time", "x", "y", "x_position", "y_position"}
+
+
+@pytest.mark.parametrize("kind", ["case data", "xarray dataset"])
+def test_interrupted_write_leaves_no_file(tmp_path, monkeypatch, kind):
+    data = solve(Case(n=11, t_end=1.0))
+    if kind == "xarray dataset":
+        data = data.to_xarray()
     target = tmp_path / "case.nc"
 
     def broken(self, path, **kwargs):
         open(path, "wb").write(b"partial")
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(xr.Dataset, "to_netcdf", broken)
+    monkeypatch.setattr(type(data), "to_netcdf" if kind == "xarray dataset" else "write_netcdf", broken)
     with pytest.raises(KeyboardInterrupt):
-        write_case(ds, target)
+        write_case(data, target)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_run_imports_neither_xarray_nor_pandas(tmp_path):
+    """A study job's start-up stays lean (benchmarks/job_overhead.py): the run path writes with
+    netCDF4 and leaves the study's libraries unimported."""
+    out = str(tmp_path / "c.nc")
+    script = ("import sys, sphstudy.cli\n"
+              f"sphstudy.cli.main(['run', '--n', '11', '--t-end', '1', '-q', '-o', {out!r}])\n"
+              "study = ('xarray', 'pandas', 'matplotlib', 'jsonschema')\n"
+              "print(sorted(m for m in study if m in sys.modules))")
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True)
+    assert result.stdout.strip() == "[]" and (tmp_path / "c.nc").exists()
+
+
+def test_module_command_prints_its_summary_and_exits_0(tmp_path):
+    """``python -m sphstudy`` ends without the interpreter's teardown: its output must still arrive."""
+    out = tmp_path / "c.nc"
+    result = subprocess.run([sys.executable, "-m", "sphstudy", "run", "--n", "11", "--t-end", "1",
+                             "-o", str(out)], capture_output=True, text=True)
+    assert result.returncode == 0 and f"written to {out}" in result.stdout
+    assert read_case(out).attrs["status"] == "completed"
 
 
 def test_second_process_loads_numba_cache():

@@ -1,6 +1,12 @@
-"""``python -m sphstudy`` is the ``sphstudy`` command."""
+"""``python -m sphstudy`` is the ``sphstudy`` command (and the one a study's jobs run)."""
+import os
 import sys
 
 from .cli import main
 
-sys.exit(main())
+status = main()
+sys.stdout.flush()
+sys.stderr.flush()
+# Every file is closed and every output renamed into place by now; skipping the interpreter's
+# teardown of numba, scipy and netCDF4 saves 0.1-0.2 s of each study job (benchmarks/job_overhead.py).
+os._exit(status)

@@ -65,18 +65,20 @@ def case_from_args(args):
     return Case(**{f.name: getattr(args, f.name) for f in dataclasses.fields(Case)})
 
 
-def summary(ds):
-    """One paragraph: the case, its errors at each output time and the time taken."""
-    a = ds.attrs
+def summary(data):
+    """One paragraph: the case, its errors at each output time and the time taken (``data``: the
+    ``io.CaseData`` of a completed run)."""
+    a = data.attrs
     lines = [
         f"{a['title']}: {a['n_particles']} particles ({a['n_ghosts']} ghosts, "
         f"{a['neighbours_mean']:.1f} neighbours each), {a['integrator']}, dt = {a['dt_used']:g} s "
         f"(exact limit {a['dt_limit']:.3g} s, Monaghan-Cleary {a['dt_limit_monaghan_cleary']:.3g} s)."
     ]
-    for k, t in enumerate(ds.time.values):
+    errors = {name: data.data_vars[name][1] for name in ("centre_error", "max_abs_error", "rms_error")}
+    for k, t in enumerate(data.coords["time"][1]):
         lines.append(
-            f"  t = {t:g} s: centre error {ds.centre_error.values[k]:+.4f} %, "
-            f"max |error| {ds.max_abs_error.values[k]:.4f} %, RMS {ds.rms_error.values[k]:.4f} %"
+            f"  t = {t:g} s: centre error {errors['centre_error'][k]:+.4f} %, "
+            f"max |error| {errors['max_abs_error'][k]:.4f} %, RMS {errors['rms_error'][k]:.4f} %"
         )
     lines.append(f"  build {a['build_seconds']:.3f} s, solve {a['solve_seconds']:.3f} s "
                  f"({a['n_steps']} steps).")
@@ -84,15 +86,16 @@ def summary(ds):
 
 
 def _run(args):
-    from . import run_case, write_case  # heavy imports only once the input is known to be good
-    from .solver import RunFailure
-    import numba
+    import numba  # heavy imports only once the input is known to be good
+
+    from .io import write_case
+    from .solver import RunFailure, solve
 
     case = case_from_args(args)
     output = Path(args.output) if args.output else Path("results") / f"{case.name()}.nc"
     numba.set_num_threads(min(args.threads, numba.config.NUMBA_NUM_THREADS))
     try:
-        ds = run_case(case)
+        data = solve(case)
     except RunFailure as failure:
         print(f"sphstudy run: {case.name()}: {failure}", file=sys.stderr)
         if not args.record_failure:
@@ -100,19 +103,19 @@ def _run(args):
         write_case(failure.record, output)
         print(f"  failure record written to {output}", file=sys.stderr)
         return 0
-    write_case(ds, output)
+    write_case(data, output)
     if not args.quiet:
-        print(summary(ds))
+        print(summary(data))
         print(f"  written to {output}")
 
 
 def _warm(args):
     """Compile (or load from numba's cache) every integrator's loops on a tiny case, once before a
     study's parallel jobs, so that they only read the cache."""
-    from . import run_case
+    from .solver import solve
 
     for integrator in INTEGRATORS:
-        run_case(Case(n=11, t_end=0.01, integrator=integrator))
+        solve(Case(n=11, t_end=0.01, integrator=integrator))
     print(f"numba cache warm for {', '.join(INTEGRATORS)}")
 
 

@@ -15,7 +15,6 @@ from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 from numba import njit
 
 from .spmv import apply
@@ -149,6 +148,8 @@ def _implicit(theta):
     """theta-method: (I - theta dt A) u^{k+1} = (I + (1 - theta) dt A) u^k + dt b."""
 
     def integrate(op, u0, dt, out_steps, lo, hi, tolerance):
+        import scipy.sparse.linalg as spla  # here, not above: explicit runs skip its 0.08 s import
+
         A, b = op.A, op.b
         eye = sp.identity(A.shape[0], format="csc")
         # I - theta dt A is symmetric positive definite: a symmetric ordering without pivoting

@@ -1,4 +1,4 @@
-"""``run_case``: one case from particles to a self-describing xarray Dataset.
+"""``solve`` and ``run_case``: one case from particles to its self-describing file content.
 
 Data flow: Case -> lattice and ghosts -> operator (built once) -> stability limits -> integrator ->
 fields and errors. A dt above the exact stability limit is refused before stepping (unless the
@@ -8,11 +8,11 @@ case allows it), and a run that leaves the maximum-principle band is stopped; bo
 import time
 
 import numpy as np
-import xarray as xr
 
 from . import __version__, neighbours, stability
 from .case import UNITS
 from .integrators import integrate, warm_up
+from .io import CaseData
 from .operator import METHODS
 from .particles import lattice
 from .provenance import run_metadata, software_versions
@@ -47,7 +47,17 @@ def build(case):
 
 
 def run_case(case):
-    """Run one case to t_end; T, the exact T and the error (percent of Ti) at every output time.
+    """Run one case to t_end: an xarray Dataset of T, the exact T and the error (percent of Ti) at
+    every output time, with the case's parameters, limits, timings and versions as attributes.
+
+    Raises RunFailure when dt exceeds the exact limit (status "refused") or the run becomes
+    unstable (status "unstable").
+    """
+    return solve(case).to_xarray()
+
+
+def solve(case):
+    """``run_case`` without xarray: the content (``io.CaseData``) that ``write_case`` writes.
 
     Raises RunFailure when dt exceeds the exact limit (status "refused") or the run becomes
     unstable (status "unstable").
@@ -108,13 +118,13 @@ def _refusal(case, limits):
 
 
 def failure_record(attrs, status, reason, failed_step=0, failed_time=0.0):
-    """A dataset without fields, only the case's attributes and why it has no result."""
-    return xr.Dataset(attrs={**attrs, "status": status, "reason": reason,
+    """File content without fields, only the case's attributes and why it has no result."""
+    return CaseData({}, {}, {**attrs, "status": status, "reason": reason,
                              "failed_step": int(failed_step), "failed_time": float(failed_time)})
 
 
 def _result(case, scene, lat, T0, states, attrs):
-    """The result dataset: fields on (time, y, x) over the lattice sites, errors, attributes."""
+    """The result: fields on (time, y, x) over the lattice sites, errors, attributes."""
     nt = len(case.times)
     fields = np.tile(T0, (nt, 1))
     fields[:, lat.interior] = states
@@ -126,10 +136,9 @@ def _result(case, scene, lat, T0, states, attrs):
     inside = error[:, 1:-1, 1:-1].reshape(nt, -1)
     centre = error[:, centre_indices(lat.ny)][:, :, centre_indices(lat.nx)]
     field_dims = ("time", "y", "x")
-    return xr.Dataset(
+    return CaseData(
         {
-            "T": (field_dims, T, {"long_name": "SPH temperature", "units": "degree_Celsius",
-                                  "coordinates": "x_position y_position"}),
+            "T": (field_dims, T, {"long_name": "computed temperature", "units": "degree_Celsius"}),
             "T_exact": (field_dims, T_exact,
                         {"long_name": "analytical temperature", "units": "degree_Celsius"}),
             "error": (field_dims, error, {"long_name": "(T_exact - T) / Ti * 100", "units": "percent"}),
@@ -140,14 +149,14 @@ def _result(case, scene, lat, T0, states, attrs):
             "rms_error": ("time", np.sqrt((inside**2).mean(axis=1)),
                           {"long_name": "RMS error over interior particles", "units": "percent"}),
         },
-        coords={
+        {
             "time": ("time", np.array(case.times), {"units": "s", "standard_name": "time"}),
             "y": ("y", np.arange(lat.ny) * lat.dx, {"units": "cm", "long_name": "lattice y"}),
             "x": ("x", np.arange(lat.nx) * lat.dx, {"units": "cm", "long_name": "lattice x"}),
             "x_position": (("y", "x"), px, {"units": "cm", "long_name": "particle x (jittered)"}),
             "y_position": (("y", "x"), py, {"units": "cm", "long_name": "particle y (jittered)"}),
         },
-        attrs=attrs,
+        attrs,
     )
 
 
