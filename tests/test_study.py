@@ -187,6 +187,7 @@ def test_pareto_front_keeps_only_undominated_cases():
     table = xr.Dataset(
         {"max_abs_error": (("case", "time"), [[1.0], [2.0], [3.0], [4.0]]),
          "solve_seconds": ("case", [5.0, 6.0, 1.0, 1.0]),
+         "dt_used": ("case", [0.001] * 4),
          "status": ("case", ["completed"] * 4)},
         coords={"case": ["a", "b", "c", "d"], "n": ("case", [21, 21, 41, 41]), "time": [8.0]})
     frame = study.speed_frame(table)

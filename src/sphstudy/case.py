@@ -10,7 +10,7 @@ from fractions import Fraction
 
 import numpy as np
 
-from .integrators import INTEGRATORS
+from .integrators import IMPLICIT, INTEGRATORS
 from .kernels import KERNELS
 from .operator import LAPLACIANS, METHODS
 from .scenes import SCENES
@@ -24,6 +24,12 @@ MAX_H_OVER_DX = 8.0
 # Jitter is a fraction of dx below 1/2, so a shifted particle stays inside its own lattice cell.
 MAX_JITTER = 0.5
 
+
+# dt given as a rule, resolved when the case runs (README "Stability", "Speed against error").
+DT_RULES = {
+    "auto": "dt_fraction of the exact stability limit",
+    "accurate": "the largest step whose time error stays below the space error (implicit integrators)",
+}
 
 # Parameters that only SPH uses (the finite-difference method has no kernel).
 SPH_ONLY = ("h_over_dx", "ghost", "kernel", "laplacian")
@@ -99,9 +105,14 @@ class Case:
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
             raise CaseError(f"seed = {self.seed!r}: must be a whole number >= 0")
         object.__setattr__(self, "seed", int(self.seed))
-        if isinstance(self.dt, str) and not self.auto_dt:
-            raise CaseError(f"dt = {self.dt!r}: must be a number > 0 (s) or 'auto'")
-        if not self.auto_dt:
+        if isinstance(self.dt, str) and self.dt not in DT_RULES:
+            raise CaseError(f"dt = {self.dt!r}: must be a number > 0 (s) or one of "
+                            f"{', '.join(map(repr, DT_RULES))}")
+        if self.dt == "accurate" and self.integrator not in IMPLICIT:
+            raise CaseError(f"dt = 'accurate' with integrator {self.integrator}: only for the implicit "
+                            f"integrators ({', '.join(IMPLICIT)}); an explicit step is bounded by "
+                            f"stability, use dt = 'auto'")
+        if self.dt_rule is None:
             _set_float(self, "dt", positive=True)
         for name in ("h_over_dx", "t_end", "L", "H", "alpha", "dt_fraction"):
             _set_float(self, name, positive=True)
@@ -122,7 +133,7 @@ class Case:
         if self.method != "sph":
             self._check_sph_parameters_unset()
         object.__setattr__(self, "times", self._output_times())
-        if not self.auto_dt:
+        if self.dt_rule is None:
             for t in self.times:
                 _check_step_multiple("t_end" if t == self.t_end else "times", t, self.dt)
 
@@ -151,17 +162,22 @@ class Case:
         return tuple(times)
 
     @property
-    def auto_dt(self):
-        """True when dt is chosen from the exact stability limit when the case runs."""
-        return isinstance(self.dt, str) and self.dt == "auto"
+    def dt_rule(self):
+        """The rule (a key of DT_RULES) that chooses dt when the case runs; None for a given dt."""
+        return self.dt if isinstance(self.dt, str) else None
+
+    @property
+    def output_step_unit(self):
+        """The largest step (s) of which every output time is a whole multiple."""
+        return _common_divisor(self.times)
 
     def with_dt_from_limit(self, limit):
         """This case with dt = the largest step <= dt_fraction * limit (s) that divides every output
         time, so the outputs stay whole multiples of dt."""
         if not math.isfinite(limit):
             raise CaseError(f"dt = 'auto': integrator {self.integrator} has no stability limit; give dt")
-        common = _common_divisor(self.times)
-        return self.replace(dt=common / math.ceil(common / (self.dt_fraction * limit)))
+        unit = self.output_step_unit
+        return self.replace(dt=unit / math.ceil(unit / (self.dt_fraction * limit)))
 
     @property
     def dx(self):

@@ -8,7 +8,7 @@ import dataclasses
 import sys
 from pathlib import Path
 
-from .case import UNITS, Case, CaseError
+from .case import DT_RULES, UNITS, Case, CaseError
 from .integrators import INTEGRATORS
 from .kernels import KERNELS
 from .operator import LAPLACIANS, METHODS
@@ -25,7 +25,7 @@ _HELP = {
     "n": "particles along x (dx = L / (n - 1))",
     "h_over_dx": "smoothing length in units of dx", "ghost": "ghost (virtual) particles at the walls",
     "kernel": "smoothing kernel", "laplacian": "SPH Laplacian", "integrator": "time integrator",
-    "dt": "time step, or 'auto'", "t_end": "end time", "times": "output times (t_end is always added)",
+    "dt": "time step, or a rule: " + "; ".join(f"{k}: {v}" for k, v in DT_RULES.items()), "t_end": "end time", "times": "output times (t_end is always added)",
     "L": "plate length along x", "H": "plate height along y", "alpha": "thermal diffusivity",
     "Ti": "initial temperature", "Tb": "wall temperature",
     "dt_fraction": "with --dt auto, dt is this fraction of the exact stability limit",
@@ -34,12 +34,12 @@ _HELP = {
 }
 
 
-def _number_or_auto(text):
-    return text if text == "auto" else float(text)
+def _number_or_rule(text):
+    return text if text in DT_RULES else float(text)
 
 
 # Options whose values are not of their default's type.
-_PARSERS = {"dt": _number_or_auto}
+_PARSERS = {"dt": _number_or_rule}
 
 
 def _add_case_options(parser):

@@ -174,12 +174,14 @@ def _implicit(theta):
     return integrate
 
 
+# The implicit integrators and their theta.
+IMPLICIT = {"crank_nicolson": 0.5, "backward_euler": 1.0}
+
 INTEGRATORS = {
     "euler": _explicit(_euler),
     "leapfrog": _explicit(_leapfrog),
     "rk4": _explicit(_rk4),
-    "crank_nicolson": _implicit(0.5),
-    "backward_euler": _implicit(1.0),
+    **{name: _implicit(theta) for name, theta in IMPLICIT.items()},
 }
 
 

@@ -203,7 +203,8 @@ def speed_vs_error(table, frame, path):
     """Solve time against max |error| at each case's t_end for every completed case (rows of
     ``study.speed_frame``): one colour per combination of the swept text and true/false parameters
     (ghost, method, integrator, ...), one marker per resolution n; the Pareto front as a line."""
-    series = [a for a in study.case_axes(table) if table[a].dtype.kind in "bOUS"]
+    # dt is text only where a rule ("auto", "accurate") stands for a number: not a series of its own.
+    series = [a for a in study.case_axes(table) if table[a].dtype.kind in "bOUS" and a != "dt"]
     markers = dict(zip(sorted(frame.n.unique()), "osD^vP*"))
     fig, ax = plt.subplots(figsize=(8.0, 5.0), layout="constrained")
     groups = frame.groupby(series, sort=False) if series else [((), frame)]

@@ -1,15 +1,16 @@
 """``solve`` and ``run_case``: one case from particles to its self-describing file content.
 
-Data flow: Case -> lattice and ghosts -> operator (built once) -> stability limits -> integrator ->
-fields and errors. A dt above the exact stability limit is refused before stepping (unless the
-case allows it), and a run that leaves the maximum-principle band is stopped; both raise
-``RunFailure`` carrying a small failure record in place of a result.
+Data flow: Case -> lattice and ghosts -> operator (built once) -> stability limits -> dt (given,
+or by its rule) -> integrator -> fields and errors. A dt above the exact stability limit is refused
+before stepping (unless the case allows it), and a run that leaves the maximum-principle band is
+stopped; both raise ``RunFailure`` carrying a small failure record in place of a result.
 """
 import time
 
 import numpy as np
 
 from . import __version__, neighbours, stability
+from .accuracy import accurate_dt
 from .case import UNITS
 from .integrators import integrate, warm_up
 from .io import CaseData
@@ -65,12 +66,15 @@ def solve(case):
     scene = SCENES[case.scene]
     lat, ghosts, op, build_seconds = build(case)
     limits = stability.analyse(op.A, lat, case)
-    stepped = case.with_dt_from_limit(limits["dt_limit"]) if case.auto_dt else case
+    T0 = scene.initial(case, lat)
+    interior = lat.interior
+    stepped, dt_record = _apply_dt_rule(case, scene, lat, op, T0[interior], limits)
     attrs = {
         "title": f"sphstudy case {case.name()}",
         "Conventions": "CF-1.11",
         **case_attributes(case),
-        "dt_used": stepped.dt,
+        "dt_used": stepped.dt if stepped else np.nan,
+        **dt_record,
         "dx": case.dx,
         "h": case.h,
         "n_particles": lat.x.size,
@@ -79,19 +83,22 @@ def solve(case):
         "neighbours_min": int(op.neighbours.min()),
         "neighbours_max": int(op.neighbours.max()),
         "neighbours_mean": float(op.neighbours.mean()),
-        "n_steps": int(stepped.out_steps[-1]),
+        "n_steps": int(stepped.out_steps[-1]) if stepped else 0,
         **limits,
         "build_seconds": build_seconds,
         "sphstudy_version": __version__,
         **software_versions(),
         **run_metadata(),
     }
+    if stepped is None:
+        reason = (f"refused: dt = 'accurate' found no step down to the explicit Euler limit "
+                  f"{limits['dt_limit_euler']:.6g} s whose time error stays below the space error; "
+                  f"an explicit integrator is as cheap there: give dt, or use dt = auto with euler")
+        raise RunFailure(reason, failure_record(attrs, "refused", reason))
     if stepped.dt > limits["dt_limit"] and not case.allow_unstable:
         reason = _refusal(stepped, limits)
         raise RunFailure(reason, failure_record(attrs, "refused", reason))
 
-    T0 = scene.initial(case, lat)
-    interior = lat.interior
     band = (min(case.Ti, case.Tb), max(case.Ti, case.Tb))
     tolerance = BAND_TOLERANCE * abs(case.Ti - case.Tb)
     warm_up(case.integrator, op, T0[interior], stepped.dt)
@@ -107,6 +114,18 @@ def solve(case):
                   f"step {result.failed_step} (t = {t:g} s); exact limit {limits['dt_limit']:.6g} s")
         raise RunFailure(reason, failure_record(attrs, "unstable", reason, result.failed_step, t))
     return _result(case, scene, lat, T0, result.states, {"status": "completed", **attrs})
+
+
+def _apply_dt_rule(case, scene, lat, op, u0, limits):
+    """(the case with dt resolved, or None if its rule finds none; attributes recording the choice)."""
+    if case.dt_rule == "auto":
+        return case.with_dt_from_limit(limits["dt_limit"]), {}
+    if case.dt_rule == "accurate":
+        inner = lat.interior
+        exact = np.array([scene.exact(case, lat.x[inner], lat.y[inner], t) for t in case.times])
+        step = accurate_dt(case, op, u0, exact, smallest=limits["dt_limit_euler"])
+        return (case.replace(dt=step.dt), step.attributes()) if step else (None, {})
+    return case, {}
 
 
 def _refusal(case, limits):
