@@ -51,6 +51,21 @@ def _excess(u, lo, hi):
 
 
 @njit(cache=True)
+def _observe(u, step, out_steps, snapshots, k_out, lo, hi, tolerance, worst):
+    """After a step of an explicit loop: the band check (every CHECK_EVERY steps and at outputs) and
+    the snapshot at an output step. Returns (outputs taken, worst excess, whether to stop)."""
+    if step % CHECK_EVERY == 0 or step == out_steps[k_out]:
+        excess = _excess(u, lo, hi)
+        worst = max(worst, excess)
+        if excess > tolerance:
+            return k_out, worst, True
+    if step == out_steps[k_out]:
+        snapshots[k_out] = u
+        k_out += 1
+    return k_out, worst, False
+
+
+@njit(cache=True)
 def _euler(parts, b, u0, dt, out_steps, lo, hi, tolerance):
     """Forward Euler, u^{k+1} = u^k + dt f(u^k)."""
     u = u0.copy()
@@ -62,14 +77,9 @@ def _euler(parts, b, u0, dt, out_steps, lo, hi, tolerance):
         apply(parts, b, u, f)
         for i in range(u.size):
             u[i] += dt * f[i]
-        if step % CHECK_EVERY == 0 or step == out_steps[k_out]:
-            excess = _excess(u, lo, hi)
-            worst = max(worst, excess)
-            if excess > tolerance:
-                return snapshots[:k_out], step, worst
-        if step == out_steps[k_out]:
-            snapshots[k_out] = u
-            k_out += 1
+        k_out, worst, stopped = _observe(u, step, out_steps, snapshots, k_out, lo, hi, tolerance, worst)
+        if stopped:
+            return snapshots[:k_out], step, worst
     return snapshots, 0, worst
 
 
@@ -90,14 +100,9 @@ def _leapfrog(parts, b, u0, dt, out_steps, lo, hi, tolerance):
         apply(parts, b, u, f)
         for i in range(u.size):
             half[i] += dt * f[i]
-        if step % CHECK_EVERY == 0 or step == out_steps[k_out]:
-            excess = _excess(u, lo, hi)
-            worst = max(worst, excess)
-            if excess > tolerance:
-                return snapshots[:k_out], step, worst
-        if step == out_steps[k_out]:
-            snapshots[k_out] = u
-            k_out += 1
+        k_out, worst, stopped = _observe(u, step, out_steps, snapshots, k_out, lo, hi, tolerance, worst)
+        if stopped:
+            return snapshots[:k_out], step, worst
     return snapshots, 0, worst
 
 
@@ -124,14 +129,9 @@ def _rk4(parts, b, u0, dt, out_steps, lo, hi, tolerance):
         apply(parts, b, stage, k4)
         for i in range(n):
             u[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-        if step % CHECK_EVERY == 0 or step == out_steps[k_out]:
-            excess = _excess(u, lo, hi)
-            worst = max(worst, excess)
-            if excess > tolerance:
-                return snapshots[:k_out], step, worst
-        if step == out_steps[k_out]:
-            snapshots[k_out] = u
-            k_out += 1
+        k_out, worst, stopped = _observe(u, step, out_steps, snapshots, k_out, lo, hi, tolerance, worst)
+        if stopped:
+            return snapshots[:k_out], step, worst
     return snapshots, 0, worst
 
 
