@@ -73,7 +73,7 @@ def solve(case):
         "title": f"sphstudy case {case.name()}",
         "Conventions": "CF-1.11",
         **case_attributes(case),
-        "dt_used": stepped.dt if stepped else np.nan,
+        "dt_used": np.nan if stepped is None else stepped.dt,
         **dt_record,
         "dx": case.dx,
         "h": case.h,
@@ -83,7 +83,7 @@ def solve(case):
         "neighbours_min": int(op.neighbours.min()),
         "neighbours_max": int(op.neighbours.max()),
         "neighbours_mean": float(op.neighbours.mean()),
-        "n_steps": int(stepped.out_steps[-1]) if stepped else 0,
+        "n_steps": 0 if stepped is None else int(stepped.out_steps[-1]),
         **limits,
         "build_seconds": build_seconds,
         "sphstudy_version": __version__,
@@ -124,7 +124,7 @@ def _apply_dt_rule(case, scene, lat, op, u0, limits):
         inner = lat.interior
         exact = np.array([scene.exact(case, lat.x[inner], lat.y[inner], t) for t in case.times])
         step = accurate_dt(case, op, u0, exact, smallest=limits["dt_limit_euler"])
-        return (case.replace(dt=step.dt), step.attributes()) if step else (None, {})
+        return (None, {}) if step is None else (case.replace(dt=step.dt), step.attributes())
     return case, {}
 
 
@@ -139,7 +139,7 @@ def _refusal(case, limits):
 def failure_record(attrs, status, reason, failed_step=0, failed_time=0.0):
     """File content without fields, only the case's attributes and why it has no result."""
     return CaseData({}, {}, {**attrs, "status": status, "reason": reason,
-                             "failed_step": int(failed_step), "failed_time": float(failed_time)})
+                              "failed_step": int(failed_step), "failed_time": float(failed_time)})
 
 
 def _result(case, scene, lat, T0, states, attrs):
