@@ -28,6 +28,8 @@ def test_candidates_are_every_decimal_divisor_largest_first():
     brute = sorted((1.0 / m for m in range(1, 101) if set(_prime_factors(m)) <= {2, 5}), reverse=True)
     assert found == brute
     assert found[:6] == [1.0, 0.5, 0.25, 0.2, 0.125, 0.1] and found[-1] == 0.01
+    assert candidates(1.0, 1 / 125)[-1] == 1 / 125  # a power of 5 at the bound is kept
+    assert candidates(1.0, 2.0) == []  # the bound above the largest step: nothing to try
 
 
 def _prime_factors(m):

@@ -13,7 +13,6 @@ not monotone in dt (its fast modes ring, with amplification near -1, at large dt
 runs each candidate rather than extrapolating. Below the explicit Euler limit an implicit step buys
 nothing, so the search stops there.
 """
-import math
 import time
 from typing import NamedTuple
 
@@ -56,10 +55,14 @@ def semi_discrete(op, u0, times):
 
 def candidates(unit, smallest):
     """unit / m for m = 2^a 5^b ascending (1, 2, 4, 5, 8, 10, ...), down to ``smallest`` (s)."""
-    largest_m = unit / smallest
-    twos = [2**a for a in range(int(math.log2(max(largest_m, 1))) + 1)]
-    fives = [5**b for b in range(int(math.log(max(largest_m, 1), 5)) + 1)]
-    return [unit / m for m in sorted(t * f for t in twos for f in fives if t * f <= largest_m)]
+    largest_m, ms, five = unit / smallest, [], 1
+    while five <= largest_m:
+        m = five
+        while m <= largest_m:
+            ms.append(m)
+            m *= 2
+        five *= 5
+    return [unit / m for m in sorted(ms)]
 
 
 def accurate_dt(case, op, u0, exact, smallest):
