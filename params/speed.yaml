@@ -19,6 +19,7 @@ cases:
   - {n: 41, integrator: crank_nicolson, dt: accurate}
   - {n: 81, integrator: crank_nicolson, dt: accurate}
   - {n: 41, h_over_dx: 1.0, ghost: false, integrator: euler, note: "conventional SPH (Rook et al.)"}
+  - {n: 41, h_over_dx: 1.0, ghost: false, integrator: crank_nicolson, dt: accurate, note: "conventional SPH"}
   - {n: 21, method: fd, ghost: false, integrator: euler}
   - {n: 41, method: fd, ghost: false, integrator: euler}
   - {n: 81, method: fd, ghost: false, integrator: euler}
