@@ -148,7 +148,7 @@ def _implicit(theta):
     """theta-method: (I - theta dt A) u^{k+1} = (I + (1 - theta) dt A) u^k + dt b."""
 
     def integrate(op, u0, dt, out_steps, lo, hi, tolerance):
-        import scipy.sparse.linalg as spla  # here, not above: explicit runs skip its 0.08 s import
+        import scipy.sparse.linalg as spla  # here, not above: explicit runs do without it
 
         A, b = op.A, op.b
         eye = sp.identity(A.shape[0], format="csc")

@@ -8,6 +8,7 @@ reported beside it for comparison. Eigenvalues in s^-1, limits in s.
 import math
 
 import numpy as np
+import scipy.linalg
 
 # Below this many unknowns a dense eigensolver is quicker and always converges.
 _DENSE_BELOW = 600
@@ -46,12 +47,6 @@ def _plane_wave_guess(A, x, y, dx, envelope, grid=12):
     return best
 
 
-def _tridiagonal(diagonal, off_diagonal):
-    """The symmetric tridiagonal matrix of Lanczos's coefficients (at most 200 x 200: dense is cheap,
-    and numpy's eigensolver spares a study job scipy.linalg's import)."""
-    return np.diag(diagonal) + np.diag(off_diagonal, 1) + np.diag(off_diagonal, -1)
-
-
 def lanczos_extreme(A, v0, end, max_steps=200, rtol=1e-12):
     """Extreme Ritz value (end = 'lowest' or 'highest') of symmetric A from Lanczos with full
     reorthogonalisation started at v0, stopped once it changes by less than rtol over 10 steps.
@@ -74,7 +69,7 @@ def lanczos_extreme(A, v0, end, max_steps=200, rtol=1e-12):
         w -= basis[: j + 1].T @ (basis[: j + 1] @ w)  # twice is enough (Kahan)
         beta = np.linalg.norm(w)
         if (j + 1) % 10 == 0 or beta <= 1e-14 * abs(diagonal[-1]) or j + 1 == steps:
-            ritz = pick(np.linalg.eigvalsh(_tridiagonal(diagonal, off_diagonal)))
+            ritz = pick(scipy.linalg.eigvalsh_tridiagonal(np.array(diagonal), np.array(off_diagonal)))
             if beta <= 1e-14 * abs(diagonal[-1]) or (previous is not None
                                                     and abs(ritz - previous) <= rtol * abs(ritz)):
                 return float(ritz)
@@ -88,7 +83,7 @@ def extreme_eigenvalues(A, x, y, dx, L, H):
     """(lambda_fastest, lambda_slowest) of the symmetric operator A on particles at (x, y): its most
     negative eigenvalue, and the one closest to 0 (s^-1)."""
     if A.shape[0] < _DENSE_BELOW:
-        values = np.linalg.eigvalsh(A.toarray())
+        values = scipy.linalg.eigvalsh(A.toarray())
         return float(values[0]), float(values[-1])
     envelope = np.sin(np.pi * x / L) * np.sin(np.pi * y / H)  # the continuum's slowest mode
     fastest = lanczos_extreme(A, _plane_wave_guess(A, x, y, dx, envelope), "lowest")

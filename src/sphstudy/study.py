@@ -421,8 +421,9 @@ def load_table(path_or_folder):
 
 
 def speed_frame(table):
-    """One row per completed case: its swept parameters, dt used, max |error| at t_end and solve time, and
-    ``pareto``: no other case is both at least as accurate and faster (the front a user picks from)."""
+    """One row per completed case: its swept parameters, dt used, max |error| at t_end, solve time
+    and ``pareto``: no other case is both at least as accurate and faster (the front a user picks
+    from)."""
     names = dict.fromkeys(["case", "n", *case_axes(table), "status", "dt_used", "max_abs_error",
                            "solve_seconds"])
     frame = final_rows(table, list(names))
