@@ -75,8 +75,7 @@ def accurate_dt(case, op, u0, exact, smallest):
     scale = 100.0 / abs(case.Ti)
     space = np.abs(reference - exact).max(axis=1) * scale
     for tried, dt in enumerate(candidates(case.output_step_unit, smallest), start=1):
-        steps = np.rint(times / dt).astype(np.int64)
-        states = integrate(case.integrator, op, u0, dt, steps).states
+        states = integrate(case.integrator, op, u0, dt, case.replace(dt=dt).out_steps).states
         error = np.abs(states - reference).max(axis=1) * scale
         if np.all(error < space):
             return AccurateStep(dt, error, space, tried, time.perf_counter() - start)
