@@ -15,6 +15,7 @@ import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
 from . import study  # noqa: E402
+from .case import Case  # noqa: E402
 
 # The paper's optimum and resolution (41 x 41 particles), shown for reference.
 PAPER_H_OPT = 1.28
@@ -203,8 +204,10 @@ def speed_vs_error(table, frame, path):
     """Solve time against max |error| at each case's t_end for every completed case (rows of
     ``study.speed_frame``): one colour per combination of the swept text and true/false parameters
     (ghost, method, integrator, ...), one marker per resolution n; the Pareto front as a line."""
-    # dt is text only where a rule ("auto", "accurate") stands for a number: not a series of its own.
-    series = [a for a in study.case_axes(table) if table[a].dtype.kind in "bOUS" and a != "dt"]
+    # Series are the parameters that are text or true/false by nature (their Case default), not
+    # numbers stored as text in the table (dt with rules such as "accurate", output times).
+    defaults = Case()
+    series = [a for a in study.case_axes(table) if isinstance(getattr(defaults, a, None), (str, bool))]
     markers = dict(zip(sorted(frame.n.unique()), "osD^vP*"))
     fig, ax = plt.subplots(figsize=(8.0, 5.0), layout="constrained")
     groups = frame.groupby(series, sort=False) if series else [((), frame)]
