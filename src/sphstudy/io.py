@@ -43,8 +43,8 @@ class CaseData:
                 fill = np.nan if values.dtype.kind == "f" else None  # xarray's default _FillValue
                 variable = nc.createVariable(name, values.dtype, dims, fill_value=fill)
                 variable[...] = values
-                shared = [c for c in auxiliary
-                          if name in self.data_vars and set(variables[c][0]) <= set(dims)]
+                shared = ([c for c in auxiliary if set(variables[c][0]) <= set(dims)]
+                          if name in self.data_vars else [])
                 variable.setncatts({**attrs, **({"coordinates": " ".join(shared)} if shared else {})})
             nc.setncatts(self.attrs)
 

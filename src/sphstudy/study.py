@@ -251,7 +251,7 @@ def make_table(runs, axes, notes=None):
     axes = list(axes)
     for axis in axes:
         if any(isinstance(value, tuple) for value in runs[axis]) or runs[axis].map(type).nunique() > 1:
-            runs[axis] = runs[axis].map(canonical)  # e.g. times, or dt mixing numbers and "auto"
+            runs[axis] = runs[axis].map(canonical)  # e.g. times, or dt mixing numbers and rules
     one_per_case = runs.drop_duplicates("case")
     grid = bool(axes) and math.prod(one_per_case[a].nunique() for a in axes) == len(one_per_case)
     index = axes if grid else ["case"]
