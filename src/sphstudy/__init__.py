@@ -1,21 +1,23 @@
 """sphstudy: SPH transient heat conduction on a plate, and the smoothing-length study around it."""
 __version__ = "0.1.0"
 
-from . import jit_cache  # noqa: E402,F401  (before any jitted module: sets numba's cache folder)
-from .case import Case, CaseError  # noqa: E402
-from .io import CaseData, read_case, write_case  # noqa: E402
-from .solver import run_case, solve  # noqa: E402
+# Every name is imported on first use (PEP 562): ``python -m sphstudy`` starts without numpy, numba
+# or scipy, so a study job handed to the warm server (sphstudy.server) never imports them, and a
+# single run never imports the study's pandas and xarray.
+_MODULES = {"Case": "case", "CaseError": "case", "CaseData": "io", "read_case": "io",
+            "write_case": "io", "run_case": "solver", "solve": "solver", "load_runs": "study",
+            "load_table": "study"}
 
-__all__ = ["Case", "CaseError", "CaseData", "run_case", "solve", "write_case", "read_case",
-           "load_runs", "load_table", "__version__"]
-
-# The study's loaders need pandas and xarray, which a single run does without: imported on first use.
-_STUDY = ("load_runs", "load_table")
+__all__ = [*_MODULES, "__version__"]
 
 
 def __getattr__(name):
-    if name in _STUDY:
-        from . import study
+    if name in _MODULES:
+        from importlib import import_module
 
-        return getattr(study, name)
+        return getattr(import_module(f".{_MODULES[name]}", __name__), name)
     raise AttributeError(f"module 'sphstudy' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted([*globals(), *_MODULES])

@@ -17,6 +17,7 @@ import numpy as np
 import scipy.sparse as sp
 from numba import njit
 
+from . import jit_cache  # noqa: F401  (first: sets numba's cache folder before any @njit)
 from .spmv import apply
 
 

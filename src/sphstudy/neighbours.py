@@ -5,6 +5,8 @@ Particles never move, so the search runs once per case, when the operator is ass
 import numpy as np
 from numba import njit
 
+from . import jit_cache  # noqa: F401  (first: sets numba's cache folder before any @njit)
+
 
 @njit(cache=True)
 def _bin(px, py, x0, y0, cell, ncx, ncy):

@@ -12,6 +12,8 @@ import numpy as np
 import scipy.sparse as sp
 from numba import get_num_threads, njit, prange
 
+from . import jit_cache  # noqa: F401  (first: sets numba's cache folder before any @njit)
+
 # Correction entries smaller than this fraction of the largest stencil weight are dropped: a
 # diagonal sums the same terms in another order per row, so it differs from the stencil's in round-off.
 _SAME_WEIGHT = 1e-13
