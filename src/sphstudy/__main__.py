@@ -1,10 +1,15 @@
-"""``python -m sphstudy`` is the ``sphstudy`` command (and the one a study's jobs run)."""
+"""``python -m sphstudy`` is the ``sphstudy`` command (and the one a study's jobs run). A ``run``
+goes to the warm server when $SPHSTUDY_SERVER names one that takes it (sphstudy.server)."""
 import os
 import sys
 
-from .cli import main
+from .server import forward
 
-status = main()
+status = forward(sys.argv[1:])
+if status is None:
+    from .cli import main
+
+    status = main()
 sys.stdout.flush()
 sys.stderr.flush()
 # Every file is closed and every output renamed into place by now; skipping the interpreter's
