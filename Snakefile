@@ -11,11 +11,26 @@ from pathlib import Path
 
 import sphstudy
 import yaml
-from sphstudy import study
+from sphstudy import server, study
 
 # Jobs run the package with Snakemake's own interpreter, which imports it above: no wrapper script
 # (a pyenv shim alone costs 0.08 s a job) and no other environment.
 SPHSTUDY = f"{shlex.quote(sys.executable)} -m sphstudy"
+
+
+# A warm server runs the case jobs in workers forked from one process that has imported numpy,
+# scipy and numba, so that a job costs ~0.2 s beyond its case instead of ~1.1 s (README, "Per-job
+# overhead"). A job the server cannot take runs itself; SPHSTUDY_NO_SERVER=1 turns it off.
+onstart:
+    server.start("results/logs/server.log", threads=1)  # the case rule's threads
+
+
+onsuccess:
+    server.stop()
+
+
+onerror:
+    server.stop()
 
 if not config:
     configfile: str(Path(workflow.basedir, "params", "study.yaml"))

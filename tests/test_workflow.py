@@ -69,6 +69,9 @@ def test_tiny_study_end_to_end(tmp_path):
     (tmp_path / "tiny.yaml").write_text(TINY)
     snakemake(tmp_path, "-j2", "--configfile", "tiny.yaml")
     out = tmp_path / "results" / "tiny"
+    # Every case job was handed to the warm server the Snakefile started (sphstudy.server).
+    server_log = (tmp_path / "results" / "logs" / "server.log").read_text()
+    assert server_log.count("serves: sphstudy run") == 8 and "refused: " not in server_log
     table = load_table(out)
     assert dict(table.case.sizes) == {"n": 2, "h_over_dx": 2, "ghost": 2}
 
