@@ -56,7 +56,7 @@ def main():
     p.add_argument("--repeats", type=int, default=5)
     args = p.parse_args()
     # As Snakemake runs a job of the case rule (threads: 1), and as the server is started for them.
-    env = dict(os.environ, **{name: "1" for name in server.JOB_THREAD_VARIABLES})
+    env = dict(os.environ, **server.thread_variables(1))
     env.pop(server.ENV, None)
     with tempfile.TemporaryDirectory() as folder:
         out = os.path.join(folder, "case.nc")

@@ -14,7 +14,7 @@ import xarray as xr
 
 from sphstudy import server
 
-JOB_ENV = {name: "1" for name in server.JOB_THREAD_VARIABLES}  # Snakemake's, for a one-thread job
+JOB_ENV = server.thread_variables(1)  # Snakemake's, for a one-thread job
 CASE = ["run", "--n", "11", "--h-over-dx", "1.3", "--t-end", "1", "--times", "0.5"]
 
 

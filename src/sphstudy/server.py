@@ -48,6 +48,12 @@ _HANGUP = getattr(select, "POLLRDHUP", 0) | select.POLLHUP  # the job closed its
 _PACKAGE = Path(__file__).parent
 
 
+def thread_variables(threads):
+    """The thread variables (``JOB_THREAD_VARIABLES``) as Snakemake sets them for a job of
+    ``threads`` threads."""
+    return {name: str(threads) for name in JOB_THREAD_VARIABLES}
+
+
 def fingerprint(environ, package=_PACKAGE):
     """Hash of what a run's behaviour depends on besides its arguments: this interpreter, the
     package's source files and the import-time environment variables (``_IMPORT_TIME_ENV``)."""
@@ -284,7 +290,7 @@ def start(log, threads=1):
         return
     folder = tempfile.mkdtemp(prefix="sphstudy-server-")
     path = os.path.join(folder, "socket")
-    environ = dict(os.environ, **{name: str(threads) for name in JOB_THREAD_VARIABLES})
+    environ = dict(os.environ, **thread_variables(threads))
     environ.pop(ENV, None)
     Path(log).parent.mkdir(parents=True, exist_ok=True)
     with open(log, "w") as out:
