@@ -1,7 +1,9 @@
 """Particle layout: the lattice with its edge particles, and the ghost (virtual) particles.
 
-Particles never move, so everything here is computed once per case. Ordering is row-major with x
-fastest: particle p = j * nx + i sits at (i * dx, j * dx), so a field reshapes to (ny, nx) = (y, x).
+Particles never move, so everything here is computed once per case. On the lattice the ordering is
+row-major with x fastest: particle p = j * nx + i sits at (i * dx, j * dx), so a field reshapes to
+(ny, nx) = (y, x). A scene may drop sites or add particles off the grid; ``site`` says where each
+particle's values go on the (ny, nx) grid of the output files.
 """
 from dataclasses import dataclass
 
@@ -10,7 +12,9 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Lattice:
-    """Real particles: positions (cm), volume dx^2 each, and which of them lie on an edge."""
+    """Real particles: positions (cm), volume dx^2 each, which of them are held at the wall
+    temperature (``on_edge``), and the grid site of each (flat index into the (ny, nx) output grid
+    of spacing dx on [0, L] x [0, H]; -1 for a particle off the grid, such as a disk's wall particles)."""
 
     x: np.ndarray  # (N,) cm
     y: np.ndarray  # (N,) cm
@@ -20,6 +24,7 @@ class Lattice:
     L: float  # cm
     H: float  # cm
     on_edge: np.ndarray  # (N,) bool: held at the wall temperature
+    site: np.ndarray  # (N,) int64: flat grid index, or -1
 
     @property
     def volume(self):
@@ -49,7 +54,7 @@ def lattice(L, H, n, jitter=0.0, seed=0):
         shift = np.random.default_rng(seed).uniform(-jitter, jitter, size=(2, int((~on_edge).sum())))
         x[~on_edge] += shift[0] * dx
         y[~on_edge] += shift[1] * dx
-    return Lattice(x=x, y=y, nx=n, ny=ny, dx=dx, L=L, H=H, on_edge=on_edge)
+    return Lattice(x=x, y=y, nx=n, ny=ny, dx=dx, L=L, H=H, on_edge=on_edge, site=np.arange(x.size))
 
 
 @dataclass(frozen=True)
