@@ -1,11 +1,14 @@
 """The disk: its particles and their grid sites, the images through the circle, and the
 Shortley-Weller reference, checked against geometry, exactness on quadratics and convergence."""
+from dataclasses import replace
+
 import numpy as np
 import pytest
+import scipy.sparse.linalg as spla
 
-from sphstudy.disk import GAP, circle_ghosts, disk_particles
+from sphstudy.disk import GAP, circle_ghosts, disk_grid, disk_particles, shortley_weller_pairs
 from sphstudy.kernels import KERNELS
-from sphstudy.operator import assemble, assemble_full, sph_pairs
+from sphstudy.operator import assemble, assemble_full, fold, restrict, sph_pairs
 from sphstudy.particles import no_ghosts
 
 R = 5.0
@@ -121,6 +124,105 @@ def test_reach_beyond_the_radius_is_refused():
     lat = disk_particles(R, 11)
     with pytest.raises(ValueError, match="reach"):
         circle_ghosts(lat, R, 1.01 * R, 0.0)
+
+
+# --- the finite-difference grid and Shortley-Weller ------------------------------------------
+
+@pytest.mark.parametrize("n", [21, 40])
+def test_fd_grid_is_every_site_strictly_inside(n):
+    """disk_grid keeps every site with r < R (floating check, 1e-9 dx), drops those on the circle
+    (n = 21 has the axis points and the 6-8-10 triples), has no wall particles, and contains SPH's
+    interior sites plus the band within GAP dx of the circle."""
+    grid, sph = disk_grid(R, n), disk_particles(R, n)
+    dx = grid.dx
+    i, j = np.meshgrid(np.arange(n), np.arange(n))
+    depth = (R - radius(i * dx, j * dx)).ravel()
+    np.testing.assert_array_equal(grid.site, np.flatnonzero(depth > 1e-9 * dx))
+    if n == 21:
+        assert (np.abs(depth) <= 1e-9 * dx).sum() == 4 + 8
+    assert not grid.on_edge.any() and grid.interior.size == grid.site.size
+    j, i = np.divmod(grid.site, n)
+    np.testing.assert_array_equal(grid.x, i * dx)
+    band = np.setdiff1d(grid.site, sph.site[sph.interior])
+    assert np.isin(sph.site[sph.interior], grid.site).all()
+    assert (depth[band] <= GAP * dx).all() and (depth[band] > 0).all()
+
+
+def sw_operator(n, Tb=0.0, wall_value=None, alpha=ALPHA):
+    lat = disk_grid(R, n)
+    qi, pj, K, ghosts = shortley_weller_pairs(lat, R, alpha, Tb, wall_value)
+    return lat, ghosts, restrict(lat, *fold(lat, ghosts, qi, pj, K), Tb)
+
+
+@pytest.mark.parametrize("n", [21, 40])
+@pytest.mark.parametrize("field, laplacian", QUADRATICS)
+def test_shortley_weller_is_exact_on_quadratics(n, field, laplacian):
+    """A T + b = alpha * Laplacian at every site, those next to the circle included, with the wall
+    value of the field itself at each crossing."""
+    lat, ghosts, op = sw_operator(n, wall_value=field)
+    T = field(lat.x, lat.y)
+    scale = abs(op.A).max() * max(np.abs(T).max(), np.abs(ghosts.offset).max())
+    assert np.abs(op.A @ T + op.b - ALPHA * laplacian).max() <= 1e-12 * scale
+
+
+def test_constant_wall_temperature_is_steady():
+    Tb = 3.0
+    lat, ghosts, op = sw_operator(21, Tb=Tb)
+    assert (ghosts.sign == 0).all() and (ghosts.offset == Tb).all()
+    assert np.abs(op.A @ np.full(lat.x.size, Tb) + op.b).max() <= 1e-12 * abs(op.A).max() * Tb
+
+
+def test_whole_arms_are_the_five_point_weights():
+    """At a site whose four neighbours are inside, the pairs are those four at -alpha / dx^2; the
+    cut arms make the operator non-symmetric; every crossing lies on the circle within dx of its
+    site along an axis."""
+    lat = disk_grid(R, 21)
+    qi, pj, K, ghosts = shortley_weller_pairs(lat, R, ALPHA, 0.0)
+    real = pj < lat.x.size
+    whole = np.bincount(qi[real], minlength=lat.x.size) == 4
+    rows = np.isin(qi, np.flatnonzero(whole))
+    np.testing.assert_allclose(K[rows], -ALPHA / lat.dx**2, rtol=1e-14)
+    offsets = np.hypot(lat.x[qi[rows]] - lat.x[pj[rows]], lat.y[qi[rows]] - lat.y[pj[rows]])
+    np.testing.assert_allclose(offsets, lat.dx, rtol=1e-14)
+    assert whole.sum() > 0.8 * whole.size and ghosts.count > 0
+    np.testing.assert_allclose(radius(ghosts.x, ghosts.y), R, rtol=1e-13)
+    arm_x, arm_y = ghosts.x - lat.x[ghosts.source], ghosts.y - lat.y[ghosts.source]
+    assert ((arm_x == 0) ^ (arm_y == 0)).all()
+    assert (np.hypot(arm_x, arm_y) <= lat.dx * (1 + 1e-12)).all()
+    assert not sw_operator(21)[2].symmetric
+
+
+def test_quadratic_poisson_solution_is_exact():
+    """u = Tb + R^2 - r^2 (Laplacian -4, u = Tb on the circle) solves A u + b = -4 alpha to round-off."""
+    Tb = 2.0
+    lat, _, op = sw_operator(21, Tb=Tb)
+    u = spla.spsolve(op.A.tocsc(), -4 * ALPHA - op.b)
+    np.testing.assert_allclose(u, Tb + R**2 - radius(lat.x, lat.y) ** 2, rtol=0, atol=1e-10 * R**2)
+
+
+def test_harmonic_solution_converges_at_second_order():
+    """Laplace's equation with the wall values of u = cos(x/R) e^(y/R): the solution's largest error
+    falls by ~4 per halving of dx (the cut rows' local error is only O(dx), the global O(dx^2))."""
+    exact = lambda x, y: np.cos(x / R) * np.exp(y / R)  # noqa: E731
+    errors = []
+    for n in (21, 41, 81):
+        lat, _, op = sw_operator(n, wall_value=exact)
+        u = spla.spsolve(op.A.tocsc(), -op.b)
+        errors.append(np.abs(u - exact(lat.x, lat.y)).max())
+    orders = np.log2(np.array(errors[:-1]) / errors[1:])
+    assert orders == pytest.approx(2.0, abs=0.15)
+
+
+def test_shortley_weller_refuses_other_particle_sets():
+    with pytest.raises(ValueError, match="wall particles"):
+        shortley_weller_pairs(disk_particles(R, 21), R, ALPHA, 0.0)
+    grid = disk_grid(R, 21)
+    holed = replace(grid, **{k: np.delete(getattr(grid, k), 100) for k in ("x", "y", "on_edge", "site")})
+    with pytest.raises(ValueError, match="lacks"):
+        shortley_weller_pairs(holed, R, ALPHA, 0.0)
+    shifted = replace(grid, x=grid.x + 1e-3 * grid.dx)
+    with pytest.raises(ValueError, match="jitter"):
+        shortley_weller_pairs(shifted, R, ALPHA, 0.0)
 
 
 # --- SPH on the disk -------------------------------------------------------------------------

@@ -110,3 +110,100 @@ def circle_ghosts(lat, R, reach, Tb):
         x=R + u[imaged] * stretch, y=R + v[imaged] * stretch, source=imaged,
         sign=np.full(imaged.size, -1.0), offset=np.full(imaged.size, 2.0 * Tb),
     )
+
+
+def disk_grid(R, n):
+    """The finite-difference particles: every grid site strictly inside the circle, no wall particles.
+
+    Sites exactly on the circle (the four axis points for odd n, and any (a, b, m) Pythagorean
+    triple, e.g. 6-8-10 at n = 21) are boundary nodes at the wall value, not unknowns; every kept
+    site is at least dx / (4 (n - 1)) from the circle (module doc), so no Shortley-Weller arm is
+    shorter than 1 / (4 (n - 1)) of dx and no tolerance is needed to guard tiny arms.
+
+    Why not ``disk_particles``: it drops the sites within dx/2 of the circle, which the five-point
+    stencil needs (the crossing would then not be the nearest point beyond a site), and its wall
+    particles are not where the stencil's arms meet the circle. So FD evolves a superset of SPH's
+    interior sites, the same grid indices (``site``): the errors compare on SPH's sites, and FD also
+    fills the band within dx/2 of the circle. Fields: nx = ny = n, dx, L = H = 2R, on_edge all
+    False (the wall enters through ``shortley_weller_pairs``' ghosts), volume dx^2.
+    """
+    i, j, a, b, m, dx = _grid(R, n)
+    sites = np.flatnonzero(a * a + b * b < m * m)
+    return Lattice(x=i[sites] * dx, y=j[sites] * dx, nx=n, ny=n, dx=dx, L=2.0 * R, H=2.0 * R,
+                   on_edge=np.zeros(sites.size, bool), site=sites)
+
+
+def shortley_weller_pairs(lat, R, alpha, Tb, wall_value=None):
+    """Shortley-Weller five-point pairs on ``disk_grid(R, n)``: (qi, pj, K, ghosts) for ``operator.fold``.
+
+    Along x at site P, with the east arm ending at the neighbour site (theta_e = 1) or, when that
+    site is not inside, at the circle theta_e dx away (0 < theta_e <= 1), and the west arm alike:
+
+        u_xx ~ 2 [(u_E - u_P) / theta_e + (u_W - u_P) / theta_w] / ((theta_e + theta_w) dx^2),
+
+    the same along y; exact on quadratics, a local truncation error O(dx) at sites with unequal
+    arms and O(dx^2) elsewhere, a global error O(dx^2) (Shortley & Weller 1938; docs/method.md).
+    In the pair form f_q = sum_p K_qp (T_q - T_p) each arm p gets
+
+        K_qp = -2 alpha / (theta_p (theta_e + theta_w) dx^2)   (theta's of p's axis),
+
+    so -alpha / dx^2 with both arms whole: the plate's five-point weights. The far end of a cut arm
+    is a ghost at the crossing with sign 0 and offset the wall value there (source: q itself, which
+    the zero sign ignores), so ``operator.fold`` and ``operator.restrict`` build A and b unchanged.
+    K_qp != K_pq next to the circle: the operator is not symmetric.
+
+    ``lat`` must be ``disk_grid(R, n)`` (or hold its sites on the unjittered grid, with every site
+    strictly inside the circle that some arm meets): ValueError otherwise. ``wall_value(x, y)``
+    gives the wall temperature at the crossings (vectorised); default the constant Tb.
+    """
+    n, dx = lat.nx, lat.dx
+    m = n - 1
+    if lat.on_edge.any() or (lat.site < 0).any():
+        raise ValueError("Shortley-Weller runs on grid sites only (disk_grid), without wall particles")
+    j, i = np.divmod(lat.site, n)
+    if not (np.allclose(lat.x, i * dx, rtol=0, atol=1e-12 * dx * n)
+            and np.allclose(lat.y, j * dx, rtol=0, atol=1e-12 * dx * n)):
+        raise ValueError("Shortley-Weller needs the particles on their grid sites (no jitter)")
+    a, b = 2 * i - m, 2 * j - m
+    s = a * a + b * b
+    if (s >= m * m).any():
+        raise ValueError("a particle is not strictly inside the circle")
+    index = np.full(n * n, -1, np.int64)
+    index[lat.site] = np.arange(lat.site.size)
+    q_all = np.arange(lat.site.size)
+    qs, ps, Ks = [], [], []
+    ghost_x, ghost_y, ghost_q = [], [], []
+    for along, across, di, dj in ((a, b, 1, 0), (b, a, 0, 1)):  # x arms, then y arms
+        # Reach of the circle from P along +- the axis, in units of dx: with (R^2 - r^2) =
+        # (m^2 - s) (dx/2)^2 and the chord's half-length sqrt(m^2 - across^2) dx/2, the crossing
+        # is (R^2 - r^2) / (half chord +- along), written without cancellation.
+        chord = np.sqrt((m * m - across * across).astype(float))
+        thetas, neighbours = [], []
+        for sense in (1, -1):
+            ni, nj = i + sense * di, j + sense * dj
+            nb = index[nj * n + ni]  # kept sites are strictly inside, so ni, nj stay on the grid
+            inside = (2 * ni - m) ** 2 + (2 * nj - m) ** 2 < m * m
+            if (inside & (nb < 0)).any():
+                raise ValueError("the lattice lacks a grid site strictly inside the circle: "
+                                 "Shortley-Weller needs disk_grid's sites")
+            theta = np.where(nb >= 0, 1.0, (m * m - s) / (2.0 * (chord + sense * along)))
+            thetas.append(theta)
+            neighbours.append(nb)
+        total = thetas[0] + thetas[1]
+        for sense, theta, nb in zip((1, -1), thetas, neighbours):
+            K = -2.0 * alpha / (theta * total * dx * dx)
+            real = nb >= 0
+            qs += [q_all[real], q_all[~real]]
+            ps += [nb[real], lat.site.size + sum(g.size for g in ghost_q) + np.arange((~real).sum())]
+            Ks += [K[real], K[~real]]
+            cut = ~real
+            ghost_x.append(lat.x[cut] + sense * di * theta[cut] * dx)
+            ghost_y.append(lat.y[cut] + sense * dj * theta[cut] * dx)
+            ghost_q.append(q_all[cut])
+    qi, pj, K = np.concatenate(qs), np.concatenate(ps), np.concatenate(Ks)
+    order = np.argsort(qi, kind="stable")
+    gx, gy, source = np.concatenate(ghost_x), np.concatenate(ghost_y), np.concatenate(ghost_q)
+    offset = np.full(gx.size, float(Tb)) if wall_value is None else np.asarray(
+        wall_value(gx, gy), dtype=float) * np.ones(gx.size)
+    ghosts = Ghosts(x=gx, y=gy, source=source, sign=np.zeros(gx.size), offset=offset)
+    return qi[order], pj[order], K[order], ghosts
