@@ -1,10 +1,14 @@
 """The analytical series: boundary values, initial value, the PDE itself, and SPEC's centre values."""
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
 from sphstudy.analytic import (
-    _MAX_TERMS, convective_plate_temperature, odd_sine_series, plate_temperature, robin_roots,
-    robin_series, robin_shortest_time, robin_terms_needed, terms_needed,
+    _MAX_TERMS, bessel_j0_zeros, convective_plate_temperature, disk_shortest_time, disk_temperature,
+    disk_terms_needed, odd_sine_series, plate_temperature, robin_roots, robin_series,
+    robin_shortest_time, robin_terms_needed, terms_needed,
 )
 
 L, H, ALPHA, TI, TB = 10.0, 10.0, 1.0, 100.0, 0.0
@@ -57,7 +61,7 @@ def test_refuses_t_too_close_to_zero():
         odd_sine_series(np.array([1.0]), L, ALPHA, 1e-12)
 
 
-# ---- Exact solution of the convective plate ----------------------------------------------
+# ---- Exact solutions of the other scenes: the convective plate and the disk -----------------
 
 EPS = np.finfo(float).eps
 # Convective plate: insulated at x = 0 and y = 0, -k dT/dn = hc (T - T_inf) at x = L and y = H.
@@ -200,3 +204,87 @@ def test_robin_term_count_adapts_tail_is_round_off_and_refuses_t_near_zero():
     with pytest.raises(ValueError, match="t >= 0"):
         robin_series(np.array([1.0]), L, ALPHA, -1.0, 1.0)
 
+
+R_DISK, CX, CY = 5.0, 2.0, -1.0
+
+
+def test_bessel_zeros_and_the_term_count_bound():
+    from scipy.special import j1, jn_zeros
+
+    lam = bessel_j0_zeros(3000)
+    np.testing.assert_allclose(lam, jn_zeros(0, 3000), rtol=1e-14, atol=0)
+    assert lam[0] == pytest.approx(2.404825557695773, rel=3e-16)
+    # What disk_terms_needed relies on: lambda_n > (n - 1/4) pi, coefficients falling in size.
+    assert np.all(lam > np.pi * (np.arange(1, 3001) - 0.25))
+    assert np.all(np.diff(np.abs(2 / (lam * j1(lam)))) < 0)
+
+
+def test_disk_initially_ti_inside():
+    r, phi = np.meshgrid(np.linspace(0.0, 0.9 * R_DISK, 7), np.linspace(0.0, 2 * np.pi, 5))
+    x, y = CX + r * np.cos(phi), CY + r * np.sin(phi)
+    T = disk_temperature(x, y, 1e-5 * R_DISK**2 / ALPHA, CX, CY, R_DISK, ALPHA, TI, 5.0)
+    np.testing.assert_allclose(T, TI, rtol=1e-9)
+    at_zero = disk_temperature(np.array([CX, CX + R_DISK, CX + 6.0]), np.full(3, CY), 0.0,
+                               CX, CY, R_DISK, ALPHA, TI, 5.0)
+    assert list(at_zero) == [TI, 5.0, 5.0]
+
+
+@pytest.mark.parametrize("t", [1e-3, 0.25, 2.5, 25.0])
+def test_disk_circle_at_tb(t):
+    # Points exactly on the circle in floating point (3-4-5), so the series itself is summed there.
+    dx = np.array([R_DISK, -R_DISK, 0.0, 0.0, 3.0, -3.0, 4.0])
+    dy = np.array([0.0, 0.0, R_DISK, -R_DISK, 4.0, -4.0, -3.0])
+    assert np.all(np.hypot(dx, dy) == R_DISK)
+    T = disk_temperature(CX + dx, CY + dy, t, CX, CY, R_DISK, ALPHA, TI, 5.0)
+    np.testing.assert_allclose(T, 5.0, atol=1e-12 * (TI - 5.0))
+    assert disk_temperature(CX + 6.0, CY, t, CX, CY, R_DISK, ALPHA, TI, 5.0) == 5.0
+
+
+@pytest.mark.parametrize("t", [0.2, 2.0, 10.0])
+def test_disk_satisfies_heat_equation(t):
+    d = 1e-3
+    T = lambda xx, yy, tt: disk_temperature(xx, yy, tt, CX, CY, R_DISK, ALPHA, TI, TB)  # noqa: E731
+    for x, y in [(CX, CY), (CX + 1.3, CY - 2.1), (CX - 3.0, CY + 3.5)]:
+        dTdt = (T(x, y, t + d) - T(x, y, t - d)) / (2 * d)
+        lap = (T(x + d, y, t) + T(x - d, y, t) + T(x, y + d, t) + T(x, y - d, t) - 4 * T(x, y, t)) / d**2
+        assert dTdt == pytest.approx(ALPHA * lap, rel=1e-4, abs=1e-4)
+
+
+@pytest.mark.parametrize("t", [0.05, 0.2, 1.0])
+def test_disk_against_finite_volumes(t):
+    """The series (coefficients included) against an independent radial finite-volume solution."""
+    rc, theta, fine = finite_volume(400, t, np.inf, True)
+    centre = (4 * fine - finite_volume(200, t, np.inf, True)[2]) / 3  # Richardson: fourth order
+    tt = t * R_DISK**2 / ALPHA
+    assert (disk_temperature(CX, CY, tt, CX, CY, R_DISK, ALPHA, TI, TB) - TB) / (TI - TB) == \
+        pytest.approx(centre, abs=1e-8)
+    T = disk_temperature(CX + rc * R_DISK * 0.6, CY + rc * R_DISK * 0.8, tt, CX, CY, R_DISK, ALPHA, TI, TB)
+    np.testing.assert_allclose((T - TB) / (TI - TB), theta, atol=1e-4)
+
+
+def test_disk_long_time_is_the_first_mode():
+    # lambda_1 and J1(lambda_1) from Abramowitz & Stegun, Table 9.5.
+    lam1, j1_lam1 = 2.404825557695773, 0.5191474973
+    t = R_DISK**2 / ALPHA  # the second mode is exp(-(lambda_2^2 - lambda_1^2)) ~ 2e-11 of the first
+    centre = disk_temperature(CX, CY, t, CX, CY, R_DISK, ALPHA, 1.0, 0.0)
+    assert centre == pytest.approx(2 / (lam1 * j1_lam1) * np.exp(-lam1**2), rel=1e-9)
+
+
+def test_disk_term_count_adapts_tail_is_round_off_and_refuses_t_near_zero():
+    from scipy.special import j1
+
+    assert disk_terms_needed(R_DISK, ALPHA, 10.0) < 10 < disk_terms_needed(R_DISK, ALPHA, 1e-3)
+    for t in (1e-3, 1.0, 100.0):
+        count = disk_terms_needed(R_DISK, ALPHA, t)
+        lam = bessel_j0_zeros(count + 1)[-1]  # the first omitted term
+        next_term = 2 / (lam * j1(lam)) * np.exp(-lam**2 * ALPHA * t / R_DISK**2)
+        assert abs(next_term) < 1e-16 * disk_temperature(CX, CY, t, CX, CY, R_DISK, ALPHA, 1.0, 0.0)
+    shortest = disk_shortest_time(R_DISK, ALPHA)
+    assert disk_terms_needed(R_DISK, ALPHA, shortest) <= _MAX_TERMS
+    with pytest.raises(ValueError, match="too close to 0"):
+        disk_temperature(np.array([CX]), np.array([CY]), shortest / 2, CX, CY, R_DISK, ALPHA, TI, TB)
+
+
+def test_importing_the_case_does_not_load_scipy():
+    code = "import sys, sphstudy.case; sys.exit('scipy' in sys.modules)"
+    assert subprocess.run([sys.executable, "-c", code]).returncode == 0

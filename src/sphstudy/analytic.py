@@ -5,8 +5,9 @@ P(x, L, t) = (4 / pi) * sum_{k odd} exp(-alpha pi^2 k^2 t / L^2) sin(k pi x / L)
 Each series is summed until the first omitted term is below round-off of the leading one, so
 the number of terms adapts to t (a few at t >= 1 s, thousands near t = 0).
 
-Below them, the same for the convective plate (``convective_plate_temperature``, a product of
-1-D Robin series).
+Below them, the same for the other scenes: the convective plate (``convective_plate_temperature``,
+a product of 1-D Robin series) and the disk (``disk_temperature``, a Fourier-Bessel series).
+scipy is imported only inside the functions that need it, so importing this module stays cheap.
 """
 import numpy as np
 
@@ -152,3 +153,75 @@ def convective_plate_temperature(x, y, t, L, H, alpha, Ti, T_inf, k, hc):
     Y = robin_series(y, H, alpha, t, hc * H / k)
     return T_inf + (Ti - T_inf) * X * Y
 
+
+# ---------------------------------------------------------------------------------------------
+# Scene "disk": radius R, initial Ti inside, the circle held at Tb.
+# (T - Tb) / (Ti - Tb) = sum_n 2 / (lambda_n J1(lambda_n)) J0(lambda_n r / R) exp(-lambda_n^2 alpha t / R^2),
+# lambda_n the zeros of J0. Term count: lambda_n > (n - 1/4) pi and |2 / (lambda_n J1(lambda_n))|
+# falls with n, so the first omitted term is below _TAIL times the first once
+# exp(-(lambda_n^2 - lambda_1^2) a t) < _TAIL.
+# ---------------------------------------------------------------------------------------------
+
+_J0_FIRST_ZERO = 2.404825557695773
+
+
+def bessel_j0_zeros(count):
+    """The first ``count`` zeros of J0, to round-off: McMahon's expansion, then Newton's method.
+
+    Vectorised, so millions of zeros cost a fraction of a second (scipy's jn_zeros is slower there).
+    """
+    from scipy.special import j0, j1
+
+    b = np.pi * (np.arange(1, int(count) + 1) - 0.25)
+    z = b + 1.0 / (8 * b) - 124.0 / (3 * (8 * b) ** 3) + 120928.0 / (15 * (8 * b) ** 5)
+    eps = np.finfo(float).eps
+    for _ in range(20):
+        step = j0(z) / j1(z)  # J0' = -J1
+        z = z + step
+        if np.all(np.abs(step) <= 4.0 * eps * z):
+            return z
+    raise RuntimeError("bessel_j0_zeros did not converge")  # pragma: no cover
+
+
+def disk_terms_needed(radius, alpha, t):
+    """Number of terms n = 1, 2, ... whose first omitted term is below round-off of the first."""
+    m = 0.25 + np.sqrt(-np.log(_TAIL) * radius**2 / (alpha * t) + _J0_FIRST_ZERO**2) / np.pi
+    count = int(np.floor(m))
+    if count > _MAX_TERMS:
+        raise ValueError(
+            f"t = {t!r} s is too close to 0 for the series to converge within {_MAX_TERMS} terms "
+            f"(R = {radius!r} cm, alpha = {alpha!r} cm2 s-1); use t >= "
+            f"{disk_shortest_time(radius, alpha):g} s"
+        )
+    return count
+
+
+def disk_shortest_time(R, alpha):
+    """The smallest t (s) at which ``disk_terms_needed`` sums the series within _MAX_TERMS terms."""
+    lam = np.pi * (_MAX_TERMS - 1.25)
+    return -np.log(_TAIL) * R**2 / (alpha * (lam**2 - _J0_FIRST_ZERO**2))
+
+
+def disk_temperature(x, y, t, cx, cy, R, alpha, Ti, Tb):
+    """Exact T (degree_Celsius) of the disk of centre (cx, cy) and radius R (cm) at the points (x, y).
+
+    Points with r <= R are summed (r = R gives Tb to round-off); points outside the disk get Tb.
+    At t = 0 the initial value is returned: Ti for r < R, Tb for r >= R.
+    """
+    from scipy.special import j0, j1
+
+    r = np.hypot(np.asarray(x, dtype=float) - cx, np.asarray(y, dtype=float) - cy)
+    if t < 0:
+        raise ValueError(f"t = {t!r} s: the analytical solution needs t >= 0")
+    if t == 0:
+        return np.where(r < R, float(Ti), float(Tb))
+    lam = bessel_j0_zeros(disk_terms_needed(R, alpha, t))
+    s = np.minimum(r / R, 1.0).ravel()
+    result = np.zeros(s.shape)
+    chunk = max(1, 4_000_000 // max(s.size, 1))  # bound memory for many terms times many points
+    for start in range(0, lam.size, chunk):
+        lc = lam[start:start + chunk]
+        weight = 2.0 / (lc * j1(lc)) * np.exp(-lc**2 * alpha * t / R**2)
+        result += np.tensordot(weight, j0(np.multiply.outer(lc, s)), axes=1)
+    result = result.reshape(r.shape)
+    return np.where(r > R, float(Tb), Tb + (Ti - Tb) * result)
