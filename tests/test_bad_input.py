@@ -92,7 +92,7 @@ RUN = [
     (["--kernel", "gauss"], ["--kernel", "gauss"]),
     (["--integrator", "rk5"], ["--integrator", "rk5"]),
     (["--laplacian", "x"], ["--laplacian", "'x'"]),
-    (["--scene", "disk"], ["--scene", "disk"]),
+    (["--scene", "sphere"], ["--scene", "sphere"]),
     (["--times", "9"], ["--times", "9"]),
     (["--times", "-1"], ["--times", "-1"]),
     (["--times", "1.0005"], ["--times", "1.0005"]),

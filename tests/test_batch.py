@@ -34,13 +34,15 @@ def test_a_case_is_read_back_from_its_name(case):
 @pytest.mark.parametrize("case", [
     Case(method="fd", ghost=False), Case(integrator="crank_nicolson", dt="accurate"),
     Case(dt="auto", dt_fraction=0.9), Case(t_end=2.0, times=(0.5, 1.0)), Case(L=5.0, H=2.5, n=21),
+    Case(scene="convective_plate", hc=0.5, T_inf=20.0, k=2.0), Case(scene="disk", R=2.5, n=21, Tb=3.0),
+    Case(scene="disk", method="fd", ghost=False),
 ])
 def test_text_and_tuple_values_are_read_back(case):
     assert case_from_name(case.name()) == case
 
 
 @pytest.mark.parametrize("stem, why", [
-    ("plate", "not a case name"), ("plate_n41", "not a case name"), ("disk_n41_fd", "not a case name"),
+    ("plate", "not a case name"), ("plate_n41", "not a case name"), ("sphere_n41_fd", "not a case name"),
     ("plate_n41_sph", "not a case name"), ("plate_n41_h1.28_ghost1_foo3", "cannot read '_foo3'"),
     ("plate_n41_h1.28_ghost1_n5", "cannot read '_n5'"),
     ("plate_n41_h1.28_ghost1_dt0.0010", "not a canonical case name"),

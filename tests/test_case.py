@@ -13,7 +13,7 @@ from sphstudy.case import canonical
     ({"jitter": 0.5}, "jitter"), ({"jitter": -0.1}, "jitter"), ({"seed": -1}, "seed"),
     ({"dt_fraction": 0.0}, "dt_fraction"), ({"allow_unstable": 2}, "allow_unstable"), ({"Ti": 0.0}, "Ti"), ({"times": (1.0005,)}, "times"), ({"times": (9.0,)}, "times"),
     ({"times": (-1.0,)}, "times"), ({"kernel": "gauss"}, "kernel"), ({"integrator": "rk5"}, "integrator"),
-    ({"scene": "disk"}, "scene"), ({"laplacian": "x"}, "laplacian"), ({"H": 3.3}, "H"),
+    ({"scene": "sphere"}, "scene"), ({"laplacian": "x"}, "laplacian"), ({"H": 3.3}, "H"),
     ({"L": 0.0}, "L"), ({"alpha": -1.0}, "alpha"), ({"ghost": "yes"}, "ghost"), ({"Ti": None}, "Ti"),
 ])
 def test_bad_parameter_is_named(changes, parameter):

@@ -6,7 +6,7 @@ import pytest
 from sphstudy import Case, CaseError, run_case, stability
 from sphstudy.kernels import KERNELS
 from sphstudy.operator import assemble, assemble_full, sph_pairs
-from sphstudy.particles import dirichlet_ghosts, lattice, no_ghosts
+from sphstudy.particles import dirichlet, wall_images, lattice, no_ghosts
 from sphstudy.solver import RunFailure, build
 
 KERNEL = KERNELS["cubic_spline"]
@@ -19,7 +19,7 @@ QUADRATICS = [(lambda x, y: 1 + 0 * x, 0.0), (lambda x, y: x, 0.0), (lambda x, y
 def layout(n=21, h_over_dx=1.28, ghost=True, jitter=0.0, L=10.0, kernel=KERNEL):
     lat = lattice(L, L, n, jitter, 1)
     h = h_over_dx * lat.dx
-    ghosts = dirichlet_ghosts(lat, kernel.support(h), 0.0) if ghost else no_ghosts()
+    ghosts = wall_images(lat, kernel.support(h), [dirichlet(0.0)] * 4) if ghost else no_ghosts()
     return lat, ghosts, h
 
 
@@ -76,7 +76,7 @@ def test_ghosts_fold_by_their_image_rule(jitter):
     """With ghosts, M T + c equals the weights applied to the real values and the images'
     T_g = 2 Tb - T_s (one wall) or T_s (corner), Tb = 3."""
     lat, _, h = layout(jitter=jitter)
-    ghosts = dirichlet_ghosts(lat, KERNEL.support(h), 3.0)
+    ghosts = wall_images(lat, KERNEL.support(h), [dirichlet(3.0)] * 4)
     M, c, _ = assemble_full(lat, ghosts, KERNEL, "consistent", h, ALPHA)
     T = np.random.default_rng(4).uniform(0, 100, lat.x.size)
     images = np.where(ghosts.sign < 0, 6.0 - T[ghosts.source], T[ghosts.source])

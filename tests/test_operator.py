@@ -5,7 +5,7 @@ import pytest
 from sphstudy.kernels import KERNELS
 from sphstudy.neighbours import pairs_within
 from sphstudy.operator import assemble, assemble_full
-from sphstudy.particles import dirichlet_ghosts, lattice, no_ghosts
+from sphstudy.particles import dirichlet, wall_images, lattice, no_ghosts
 from sphstudy import spmv
 from sphstudy.lattice import lattice_factor
 
@@ -15,7 +15,7 @@ KERNEL = KERNELS["cubic_spline"]
 def build(n=21, L=10.0, h_over_dx=1.28, ghost=True, alpha=1.0, Tb=0.0):
     lat = lattice(L, L, n)
     h = h_over_dx * lat.dx
-    ghosts = dirichlet_ghosts(lat, KERNEL.support(h), Tb) if ghost else no_ghosts()
+    ghosts = wall_images(lat, KERNEL.support(h), [dirichlet(Tb)] * 4) if ghost else no_ghosts()
     return lat, ghosts, h
 
 

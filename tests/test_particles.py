@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from sphstudy.particles import dirichlet_ghosts, lattice
+from sphstudy.particles import dirichlet, wall_images, lattice
 
 # 5 x 5 particles on [0, 4]^2: dx = 1. Reach 2.56 (h/dx = 1.28) images the two columns / rows
 # nearest each wall: 2 x 5 per wall (the rows on the other walls included) and 2 x 2 per corner.
@@ -18,7 +18,7 @@ def test_lattice_includes_edges():
 
 
 def test_ghost_count_and_no_duplicates():
-    g = dirichlet_ghosts(LAT, REACH, 0.0)
+    g = wall_images(LAT, REACH, [dirichlet(0.0)] * 4)
     assert g.count == 4 * 10 + 4 * 4
     points = set(zip(g.x.round(12), g.y.round(12)))
     assert len(points) == g.count
@@ -29,7 +29,7 @@ def test_ghost_count_and_no_duplicates():
 
 def test_ghosts_are_mirror_images_with_spec_signs():
     Tb = 3.0
-    g = dirichlet_ghosts(LAT, REACH, Tb)
+    g = wall_images(LAT, REACH, [dirichlet(Tb)] * 4)
     sx, sy = LAT.x[g.source], LAT.y[g.source]
     corner = g.sign > 0
     # One reflection changes one coordinate, a corner image both, each to its mirror across 0 or 4.
@@ -47,7 +47,7 @@ def test_ghosts_are_mirror_images_with_spec_signs():
 
 
 def test_edge_particles_not_imaged_across_their_own_wall():
-    g = dirichlet_ghosts(LAT, REACH, 0.0)
+    g = wall_images(LAT, REACH, [dirichlet(0.0)] * 4)
     on_left = LAT.x[g.source] == 0.0
     # A particle on x = 0 is imaged only across y = 0 or y = 4 (its x stays 0), never as a corner.
     assert np.all(g.x[on_left] == 0.0) and np.all(g.sign[on_left] == -1)
@@ -56,4 +56,4 @@ def test_edge_particles_not_imaged_across_their_own_wall():
 
 @pytest.mark.parametrize("reach, per_wall, per_corner", [(1.5, 5, 1), (2.0, 5, 1), (2.01, 10, 4)])
 def test_reach_is_strict(reach, per_wall, per_corner):
-    assert dirichlet_ghosts(LAT, reach, 0.0).count == 4 * per_wall + 4 * per_corner
+    assert wall_images(LAT, reach, [dirichlet(0.0)] * 4).count == 4 * per_wall + 4 * per_corner

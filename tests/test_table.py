@@ -95,7 +95,7 @@ def test_outcome_of_a_completed_run_that_overshoots(overshoot, error, expected):
     """Ti = 100, Tb = 0: leaving the band by more than OVERSHOOT_ABOVE (1 %) of 100 degC is an
     overshoot, whatever the error at t_end."""
     frame = pd.DataFrame({"status": ["completed"], "max_abs_error": [error],
-                          "max_overshoot": [overshoot], "Ti": [100.0], "Tb": [0.0]})
+                          "max_overshoot": [overshoot], "band_low": [0.0], "band_high": [100.0]})
     from sphstudy.plots import OUTCOME_STYLE
 
     assert outcome(frame).tolist() == [expected] and expected in OUTCOME_STYLE

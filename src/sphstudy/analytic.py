@@ -155,7 +155,7 @@ def convective_plate_temperature(x, y, t, L, H, alpha, Ti, T_inf, k, hc):
 
 
 # ---------------------------------------------------------------------------------------------
-# Scene "disk": radius R, initial Ti inside, the circle held at Tb.
+# The disk: radius R, initial Ti inside, the circle held at Tb.
 # (T - Tb) / (Ti - Tb) = sum_n 2 / (lambda_n J1(lambda_n)) J0(lambda_n r / R) exp(-lambda_n^2 alpha t / R^2),
 # lambda_n the zeros of J0. Term count: lambda_n > (n - 1/4) pi and |2 / (lambda_n J1(lambda_n))|
 # falls with n, so the first omitted term is below _TAIL times the first once

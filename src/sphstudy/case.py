@@ -17,11 +17,10 @@ from fractions import Fraction
 
 import numpy as np
 
-from .analytic import shortest_time
 from .kernels import KERNELS
 from .laplacians import LAPLACIANS
 from .registry import INTEGRATORS, METHODS, implicit_integrators
-from .scenes import SCENES
+from .scenes import SCENE_PARAMETERS, SCENES
 
 # The paper's output times (s); with times=None a case reports those up to t_end, and t_end.
 PAPER_TIMES = (1.0, 4.0, 8.0)
@@ -252,7 +251,7 @@ class NumberOrRule(Number):
 class Times:
     """Output times in (0, t_end] (t_end is always one); None: the paper's times up to t_end."""
 
-    needs = ("t_end", "L", "H", "alpha")
+    needs = ("t_end", "scene", "alpha", *SCENE_PARAMETERS)
 
     def check(self, case, name, value):
         if value is None:
@@ -266,11 +265,11 @@ class Times:
         for t in times:
             if not (math.isfinite(t) and 0.0 < t <= case.t_end):
                 raise CaseError(f"<<{name}>>: {t!r} s is outside (0, t_end = {case.t_end!r} s]")
-        shortest = shortest_time(max(case.L, case.H), case.alpha)
+        shortest = SCENES[case.scene].shortest_time(case)
         if min(times) < shortest:
             raise CaseError(f"<<{'t_end' if min(times) == case.t_end else name}>>: {min(times)!r} s is "
-                            "shorter than the exact solution's series can be summed for with L, H and "
-                            f"alpha of this case (t >= {shortest:.3g} s)")
+                            "shorter than the exact solution's series can be summed for with the size "
+                            f"and alpha of this case (t >= {shortest:.3g} s)")
         return tuple(sorted(set(times) | {case.t_end}))
 
     def allowed(self):
@@ -325,9 +324,10 @@ class Case:
     help, file names and the README's table (``parameter_table``) all come from these declarations.
     """
 
-    scene: str = parameter("plate", "", "benchmark scene", Choice(SCENES))
-    method: str = parameter("sph", "", "spatial method (fd: five-point finite differences)", Choice(METHODS))
-    n: int = parameter(41, "", "particles along x, dx = L / (n - 1)", Whole(3, why="particles along x"))
+    scene: str = parameter(next(iter(SCENES)), "", "benchmark scene", Choice(SCENES))
+    method: str = parameter("sph", "", "spatial method (fd: five-point finite differences with each wall's rule)", Choice(METHODS))
+    n: int = parameter(41, "", "particles across the scene's width (x), dx = width / (n - 1)",
+                       Whole(3, why="particles along x"))
     # Above 8 a particle has over 800 neighbours; no study needs that.
     h_over_dx: float = parameter(
         1.28, "1", "smoothing length h / dx",
@@ -352,6 +352,7 @@ class Case:
                          Number(1e-6, 1e6, closed_below=True, closed_above=True))
     H: float = parameter(10.0, "cm", "plate height along y, a whole multiple of dx",
                          Number(1e-6, 1e6, closed_below=True, closed_above=True))
+    R: float = parameter(5.0, "cm", "disk radius", Number(1e-6, 1e6, closed_below=True, closed_above=True))
     alpha: float = parameter(1.0, "cm2 s-1", "thermal diffusivity",
                              Number(1e-8, 1e8, closed_below=True, closed_above=True))
     # |Ti| and |Tb| up to 1e100, so that Ti - Tb and the error's squares stay finite.
@@ -360,6 +361,13 @@ class Case:
                                  nonzero="errors are in percent of Ti"))
     Tb: float = parameter(0.0, "degree_Celsius", "wall temperature",
                           Number(-1e100, 1e100, closed_below=True, closed_above=True))
+    # The convective walls' data (scene convective_plate; the scene bounds the Biot number hc L / k).
+    k: float = parameter(1.0, "W cm-1 K-1", "thermal conductivity (convective walls)",
+                         Number(1e-6, 1e6, closed_below=True, closed_above=True))
+    hc: float = parameter(0.1, "W cm-2 K-1", "heat transfer coefficient of the convective walls",
+                          Number(1e-6, 1e6, closed_below=True, closed_above=True))
+    T_inf: float = parameter(0.0, "degree_Celsius", "ambient temperature of the convective walls",
+                             Number(-1e100, 1e100, closed_below=True, closed_above=True))
     dt_fraction: float = parameter(0.5, "1", "with dt auto, dt is this fraction of the exact stability limit",
                                    Number(0.0), used_only_if=(lambda case: case.dt_rule == "auto", "<<dt=auto>>"))
     allow_unstable: bool = parameter(False, "", "run a dt above the exact stability limit instead of "
@@ -379,27 +387,22 @@ class Case:
         # Parameters whose check needs others go last (stable sort: field order otherwise).
         for name, declared in sorted(PARAMETERS.items(), key=lambda item: bool(item[1].check.needs)):
             object.__setattr__(self, name, declared.check.check(self, name, getattr(self, name)))
-        self._check_rows()
+        SCENES[self.scene].check(self)
         self._check_unused_parameters()
         self._check_size()
         if self.dt_rule is None:
             for t in self.times:
                 _check_step_multiple("t_end" if t == self.t_end else "times", t, self.dt)
 
-    def _check_rows(self):
-        """H must hold a whole number (>= 2) of particle spacings."""
-        rows = self.H / self.dx
-        if abs(rows - round(rows)) > 1e-9 * rows or round(rows) < 2:
-            raise CaseError(
-                f"<<H>> = {self.H!r} cm: must be a whole multiple (>= 2) of dx = L/(n-1) = {self.dx!r} cm"
-            )
-
     def uses(self, name):
         """(whether parameter ``name`` changes this case's result, when it does as message text):
-        a method-specific parameter for the methods whose record lists it, another by its
+        a method-specific (scene-specific) parameter for the methods (scenes) whose record lists it,
+        another by its
         ``used_only_if``."""
         if name in _METHOD_PARAMETERS:
             used = name in METHODS[self.method].uses
+        elif name in SCENE_PARAMETERS:
+            used = name in SCENES[self.scene].uses
         else:
             used = PARAMETERS[name].used_only_if is None or PARAMETERS[name].used_only_if[0](self)
         return used, _condition(name)
@@ -436,8 +439,8 @@ class Case:
 
     @property
     def particles(self):
-        """Lattice particles, ghosts excluded."""
-        return self.n * self.ny
+        """Real particles (``Scene.particle_estimate``), ghosts excluded."""
+        return SCENES[self.scene].particle_estimate(self)
 
     @property
     def neighbours_estimate(self):
@@ -485,8 +488,8 @@ class Case:
 
     @property
     def dx(self):
-        """Particle spacing (cm)."""
-        return self.L / (self.n - 1)
+        """Particle spacing (cm): the scene's width over n - 1."""
+        return SCENES[self.scene].extent(self)[0] / (self.n - 1)
 
     @property
     def h(self):
@@ -495,8 +498,8 @@ class Case:
 
     @property
     def ny(self):
-        """Particles along y."""
-        return int(round(self.H / self.dx)) + 1
+        """Rows of the output grid."""
+        return SCENES[self.scene].ny(self)
 
     @property
     def out_steps(self):
@@ -575,6 +578,9 @@ def _condition(name):
     if name in _METHOD_PARAMETERS:
         return " or ".join(setting("method", method) for method, record in METHODS.items()
                            if name in record.uses)
+    if name in SCENE_PARAMETERS:
+        return " or ".join(setting("scene", scene) for scene, record in SCENES.items()
+                           if name in record.uses)
     return PARAMETERS[name].used_only_if[1] if PARAMETERS[name].used_only_if else ""
 
 
@@ -640,7 +646,8 @@ def case_from_name(stem, allow_large=False):
     given.update(zip(record.head, values))
     text = text[head.end():]
     rest = [name for name in PARAMETERS if name not in (*given, *_NAME_HEAD) and PARAMETERS[name].in_name
-            and (name not in _METHOD_PARAMETERS or name in record.uses)]
+            and (name not in _METHOD_PARAMETERS or name in record.uses)
+            and (name not in SCENE_PARAMETERS or name in SCENES[scene].uses)]
     changes = _parse_changes(text, rest)
     if changes is None:
         raise CaseError(f"{stem!r} is not a case name: cannot read {text!r} as parameters")

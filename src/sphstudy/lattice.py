@@ -8,8 +8,8 @@ grows, to the error of that wrong diffusivity (docs/method.md). The optimum is w
 """
 import numpy as np
 
-from .analytic import plate_temperature
 from .kernels import KERNELS
+from .scenes import SCENES
 
 
 def lattice_factor(h_over_dx, kernel="cubic_spline"):
@@ -24,9 +24,12 @@ def lattice_factor(h_over_dx, kernel="cubic_spline"):
 
 def lattice_factor_error(case, t):
     """The centre error (percent of Ti) at time ``t`` (s) that the lattice factor alone causes: the
-    exact plate at diffusivity alpha against the exact plate at S alpha, (T(alpha) - T(S alpha)) / Ti."""
+    scene's exact field at diffusivity alpha against the same at S alpha, (T(alpha) - T(S alpha)) / Ti,
+    at the middle of the scene's extent."""
     S = lattice_factor(case.h_over_dx, case.kernel)
-    centre = (0.5 * case.L, 0.5 * case.H)
-    exact = plate_temperature(*centre, t, case.L, case.H, case.alpha, case.Ti, case.Tb)
-    shifted = plate_temperature(*centre, t, case.L, case.H, S * case.alpha, case.Ti, case.Tb)
+    scene = SCENES[case.scene]
+    width, height = scene.extent(case)
+    centre = np.array([0.5 * width]), np.array([0.5 * height])
+    exact = scene.exact(case, *centre, t)[0]
+    shifted = scene.exact(case.replace(alpha=S * case.alpha), *centre, t)[0]
     return float((exact - shifted) / case.Ti * 100.0)

@@ -50,15 +50,6 @@ def sph_pairs(lat, ghosts, kernel, laplacian, h, alpha):
     return qi, pj, LAPLACIANS[laplacian](qi, rx, ry, r, kernel, h, lat.volume, alpha)
 
 
-def five_point_pairs(lat, alpha):
-    """The finite-difference reference: K = -alpha / dx^2 to each of the four lattice neighbours,
-    so f_i = alpha (T_E + T_W + T_N + T_S - 4 T_i) / dx^2 (second order, regular lattice only)."""
-    rows = lat.interior
-    # 1.2 dx reaches the four neighbours at dx and not the diagonals at 1.41 dx.
-    qi, pj = pairs_within(lat.x[rows], lat.y[rows], lat.x, lat.y, 1.2 * lat.dx)
-    return qi, pj, np.full(qi.size, -alpha / lat.dx**2)
-
-
 def fold(lat, ghosts, qi, pj, K):
     """Interior rows over all real columns, f = M @ T_real + c, from pair weights f_q = sum K (T_q - T_p).
 
@@ -102,20 +93,24 @@ def assemble(lat, ghosts, kernel, laplacian, h, alpha, edge_temperature):
     return restrict(lat, *assemble_full(lat, ghosts, kernel, laplacian, h, alpha), edge_temperature)
 
 
-def sph_method(case, lat):
-    """(operator, ghosts) of SPH: the case's kernel and Laplacian, with ghosts if asked for."""
+def sph_method(case):
+    """(lattice, operator, ghosts) of SPH: the scene's particles, the case's kernel and Laplacian,
+    with the scene's ghosts if asked for."""
     scene, kernel = SCENES[case.scene], KERNELS[case.kernel]
+    lat = scene.particles(case)
     ghosts = scene.ghosts(case, lat, kernel.support(case.h)) if case.ghost else no_ghosts()
-    op = assemble(lat, ghosts, kernel, case.laplacian, case.h, case.alpha, scene.edge_temperature(case))
-    return op, ghosts
+    op = assemble(lat, ghosts, kernel, case.laplacian, case.h, case.alpha, scene.held_temperature(case))
+    return lat, op, ghosts
 
 
-def fd_method(case, lat):
-    """(operator, no ghosts) of the five-point finite-difference reference on the same lattice."""
-    M, c, neighbours = fold(lat, no_ghosts(), *five_point_pairs(lat, case.alpha))
-    return restrict(lat, M, c, neighbours, SCENES[case.scene].edge_temperature(case)), no_ghosts()
+def fd_method(case):
+    """(lattice, operator, ghosts) of the scene's grid reference (``Scene.fd``: five-point finite
+    differences with each wall's ghost-node rule on a rectangle)."""
+    scene = SCENES[case.scene]
+    lat, ghosts, pairs = scene.fd(case)
+    return lat, restrict(lat, *fold(lat, ghosts, *pairs), scene.held_temperature(case)), ghosts
 
 
-# Spatial methods: name -> (case, lattice) -> (operator, ghosts); each ``registry.Method`` record
+# Spatial methods: name -> case -> (lattice, operator, ghosts); each ``registry.Method`` record
 # named ``<name>`` is built by ``<name>_method`` here.
 METHODS = {name: globals()[f"{name}_method"] for name in _RECORDS}

@@ -64,28 +64,56 @@ class Ghosts:
     x: np.ndarray
     y: np.ndarray
     source: np.ndarray  # (G,) index of the real particle imaged
-    sign: np.ndarray  # (G,) -1 for one reflection, +1 for a corner (two reflections)
-    offset: np.ndarray  # (G,) degree_Celsius: 2 Tb for one reflection, 0 for a corner
+    sign: np.ndarray  # (G,) e.g. -1 across a Dirichlet wall, +1 for its corner (two reflections)
+    offset: np.ndarray  # (G,) degree_Celsius: e.g. 2 Tb across a Dirichlet wall, 0 for its corner
 
     @property
     def count(self):
         return self.source.size
 
 
-def dirichlet_ghosts(lat, reach, Tb):
-    """Ghosts for walls held at Tb (SPEC "Ghost particles"): images of real particles within reach.
+@dataclass(frozen=True)
+class Wall:
+    """What one straight wall does: T_g = offset + sign T_j for the image, at distance 2 d from it
+    across the wall, of a particle j at distance d > 0 (``image(d)`` gives (sign, offset) arrays),
+    and whether the particles on it are ``held`` at a temperature (Dirichlet) rather than evolving."""
 
-    Across one wall T_g = 2 Tb - T_j; across two adjacent walls (the corner image) the rule is
-    applied twice, T_g = T_j. A particle on a wall is never imaged across that wall.
-    """
-    # Distance of every particle to each wall and the coordinate of its mirror across it.
-    walls = [  # (distance, axis, mirrored coordinate)
-        (lat.x, "x", -lat.x),
-        (lat.L - lat.x, "x", 2 * lat.L - lat.x),
-        (lat.y, "y", -lat.y),
-        (lat.H - lat.y, "y", 2 * lat.H - lat.y),
-    ]
-    near = [(d > 0) & (d < reach) for d, _, _ in walls]
+    kind: str
+    held: bool
+    sign: object  # d (cm, array) -> sign of each image
+    offset: object  # d (cm, array) -> offset of each image, degree_Celsius
+
+    def image(self, d):
+        return np.broadcast_to(self.sign(d), d.shape), np.broadcast_to(self.offset(d), d.shape)
+
+
+def dirichlet(Tb):
+    """A wall held at Tb: T_g = 2 Tb - T_j, so the mean of a particle and its image is Tb on the wall."""
+    return Wall("dirichlet", True, lambda d: -1.0, lambda d: 2.0 * Tb)
+
+
+def insulated():
+    """An insulated wall, dT/dn = 0: T_g = T_j, so the difference across the wall vanishes."""
+    return Wall("insulated", False, lambda d: 1.0, lambda d: 0.0)
+
+
+def convective(k, hc, T_inf):
+    """A convective wall, -k dT/dn = hc (T - T_inf). With the wall value the mean (T_j + T_g) / 2 and
+    the normal derivative the difference (T_g - T_j) / (2 d), both second order in d at the wall,
+    the condition holds for T_g = [(k - hc d) T_j + 2 hc d T_inf] / (k + hc d) (docs/method.md)."""
+    return Wall("convective", False, lambda d: (k - hc * d) / (k + hc * d),
+                lambda d: 2.0 * hc * d * T_inf / (k + hc * d))
+
+
+def wall_images(lat, reach, walls, five_point=False):
+    """Ghosts across the walls x = 0, x = L, y = 0, y = H (``walls``: their four ``Wall`` rules, in
+    that order): the image of every particle within ``reach`` of a wall (SPEC "Ghost particles"),
+    and across two adjacent walls the corner image, the x-wall's rule applied to the y-wall's image.
+    A particle on a wall is never imaged across that wall. ``five_point``: only the images the
+    five-point stencil reaches, none across a held wall (its particles do not evolve) and no corner."""
+    distance = [lat.x, lat.L - lat.x, lat.y, lat.H - lat.y]
+    mirrored = [-lat.x, 2 * lat.L - lat.x, -lat.y, 2 * lat.H - lat.y]
+    near = [(d > 0) & (d < reach) & (not five_point or not wall.held) for d, wall in zip(distance, walls)]
     xs, ys, sources, signs, offsets = [], [], [], [], []
 
     def add(mask, gx, gy, sign, offset):
@@ -93,18 +121,20 @@ def dirichlet_ghosts(lat, reach, Tb):
         xs.append(np.broadcast_to(gx, lat.x.shape)[idx])
         ys.append(np.broadcast_to(gy, lat.y.shape)[idx])
         sources.append(idx)
-        signs.append(np.full(idx.size, sign))
-        offsets.append(np.full(idx.size, offset))
+        signs.append(np.broadcast_to(sign, lat.x.shape)[idx])
+        offsets.append(np.broadcast_to(offset, lat.x.shape)[idx])
 
-    for w, (_, axis, mirrored) in enumerate(walls):
-        gx, gy = (mirrored, lat.y) if axis == "x" else (lat.x, mirrored)
-        add(near[w], gx, gy, -1.0, 2.0 * Tb)
-    for wx in (0, 1):  # corner images: one x-wall and one y-wall
+    for w in range(4):
+        gx, gy = (mirrored[w], lat.y) if w < 2 else (lat.x, mirrored[w])
+        add(near[w], gx, gy, *walls[w].image(distance[w]))
+    for wx in () if five_point else (0, 1):
         for wy in (2, 3):
-            add(near[wx] & near[wy], walls[wx][2], walls[wy][2], 1.0, 0.0)
+            sign_x, offset_x = walls[wx].image(distance[wx])
+            sign_y, offset_y = walls[wy].image(distance[wy])
+            add(near[wx] & near[wy], mirrored[wx], mirrored[wy], sign_x * sign_y, offset_x + sign_x * offset_y)
     return Ghosts(
         x=np.concatenate(xs), y=np.concatenate(ys), source=np.concatenate(sources),
-        sign=np.concatenate(signs), offset=np.concatenate(offsets),
+        sign=np.concatenate(signs).astype(float), offset=np.concatenate(offsets).astype(float),
     )
 
 

@@ -17,7 +17,6 @@ from .case import UNITS
 from .integrators import integrate, warm_up
 from .io import CaseData
 from .operator import METHODS
-from .particles import lattice
 from .progress import Progress
 from .provenance import git_commit, run_metadata, software_versions
 from .registry import implicit_integrators
@@ -52,8 +51,7 @@ def build(case):
     the seconds excluding the one-off load of the compiled neighbour search."""
     neighbours.warm_up()
     start = time.perf_counter()
-    lat = lattice(case.L, case.H, case.n, case.jitter, case.seed)
-    op, ghosts = METHODS[case.method](case, lat)
+    lat, op, ghosts = METHODS[case.method](case)
     return lat, ghosts, op, time.perf_counter() - start
 
 
@@ -98,6 +96,8 @@ def solve(case, progress=None):
         "neighbours_max": int(op.neighbours.max()),
         "neighbours_mean": float(op.neighbours.mean()),
         "n_steps": 0 if stepped is None else int(stepped.out_steps[-1]),
+        # The maximum principle's band (degree_Celsius): the run must stay inside it.
+        **dict(zip(("band_low", "band_high"), scene.band(case))),
         **limits,
         "build_seconds": build_seconds,
         "sphstudy_version": __version__,
@@ -114,11 +114,11 @@ def solve(case, progress=None):
         reason = _refusal(stepped, limits)
         raise RunFailure(reason, failure_record(attrs, "refused", reason))
 
-    band = (min(case.Ti, case.Tb), max(case.Ti, case.Tb))
-    # Scaled before the difference, which overflows for |Ti - Tb| beyond the float range.
+    band = attrs["band_low"], attrs["band_high"]
+    # Scaled before the difference, which overflows for a band wider than the float range.
     loose = stepped.dt <= limits["dt_limit"] and not op.symmetric
     fraction = NONSYMMETRIC_BAND_TOLERANCE if loose else BAND_TOLERANCE
-    tolerance = abs(fraction * case.Ti - fraction * case.Tb)
+    tolerance = abs(fraction * band[1] - fraction * band[0])
     warm_up(case.integrator, op, T0[interior], stepped.dt)
     progress.start(stepped.dt, int(stepped.out_steps[-1]))
     start = time.perf_counter()
@@ -138,11 +138,12 @@ def solve(case, progress=None):
         raise RunFailure(reason, failure_record(attrs, "unstable", reason, result.failed_step, t))
     with np.errstate(all="ignore"):  # an overflow is reported as a non-finite value, below
         data = _result(case, scene, lat, T0, result.states, {"status": "completed", **attrs})
-    infinite = [name for name, (_, values, _) in {**data.data_vars, **data.coords}.items()
-                if not np.isfinite(values).all()]
+    occupied = np.isfinite(data.coords["x_position"][1])  # grid sites that hold a particle
+    infinite = [name for name, (dims, values, _) in {**data.data_vars, **data.coords}.items()
+                if not np.isfinite(values[..., occupied] if dims[-2:] == ("y", "x") else values).all()]
     if infinite:
         reason = (f"unstable: {', '.join(infinite)} not finite (the float range overflows with "
-                  f"Ti = {case.Ti:g}, Tb = {case.Tb:g} degC); a non-finite result is no result")
+                  f"a band of [{band[0]:g}, {band[1]:g}] degC); a non-finite result is no result")
         raise RunFailure(reason, failure_record(attrs, "unstable", reason))
     data.attrs["case_seconds"] = time.perf_counter() - case_start
     return data
@@ -175,16 +176,24 @@ def failure_record(attrs, status, reason, failed_step=0, failed_time=0.0):
 
 
 def _result(case, scene, lat, T0, states, attrs):
-    """The result: fields on (time, y, x) over the lattice sites, errors, attributes."""
+    """The result: fields on (time, y, x) over the output grid's sites (NaN at a site without a
+    particle; ``Lattice.site``), errors over the evolving particles, attributes."""
     nt = len(case.times)
-    fields = np.tile(T0, (nt, 1))
-    fields[:, lat.interior] = states
+    values = np.tile(T0, (nt, 1))
+    values[:, lat.interior] = states
+    exact = np.stack([scene.exact(case, lat.x, lat.y, t) for t in case.times])
+    particle_error = (exact - values) / case.Ti * 100.0
+    inside = particle_error[:, lat.interior]
     shape = (lat.ny, lat.nx)
-    px, py = lat.x.reshape(shape), lat.y.reshape(shape)
-    T = fields.reshape(nt, *shape)
-    T_exact = np.stack([scene.exact(case, px, py, t) for t in case.times])
-    error = (T_exact - T) / case.Ti * 100.0
-    inside = error[:, 1:-1, 1:-1].reshape(nt, -1)
+    placed = lat.site >= 0
+
+    def on_grid(per_particle):
+        grid = np.full(per_particle.shape[:-1] + (shape[0] * shape[1],), np.nan)
+        grid[..., lat.site[placed]] = per_particle[..., placed]
+        return grid.reshape(per_particle.shape[:-1] + shape)
+
+    T, T_exact, error = on_grid(values), on_grid(exact), on_grid(particle_error)
+    px, py = on_grid(lat.x), on_grid(lat.y)
     centre = error[:, centre_indices(lat.ny)][:, :, centre_indices(lat.nx)]
     field_dims = ("time", "y", "x")
     return CaseData(
@@ -194,16 +203,16 @@ def _result(case, scene, lat, T0, states, attrs):
                         {"long_name": "analytical temperature", "units": "degree_Celsius"}),
             "error": (field_dims, error, {"long_name": "(T_exact - T) / Ti * 100", "units": "percent"}),
             "centre_error": ("time", centre.mean(axis=(1, 2)),
-                             {"long_name": "error at the plate centre", "units": "percent"}),
+                             {"long_name": "error at the centre", "units": "percent"}),
             "max_abs_error": ("time", np.abs(inside).max(axis=1),
-                              {"long_name": "max |error| over interior particles", "units": "percent"}),
+                              {"long_name": "max |error| over evolving particles", "units": "percent"}),
             "rms_error": ("time", np.sqrt((inside**2).mean(axis=1)),
-                          {"long_name": "RMS error over interior particles", "units": "percent"}),
+                          {"long_name": "RMS error over evolving particles", "units": "percent"}),
         },
         {
             "time": ("time", np.array(case.times), {"units": "s", "standard_name": "time"}),
-            "y": ("y", np.arange(lat.ny) * lat.dx, {"units": "cm", "long_name": "lattice y"}),
-            "x": ("x", np.arange(lat.nx) * lat.dx, {"units": "cm", "long_name": "lattice x"}),
+            "y": ("y", np.arange(lat.ny) * lat.dx, {"units": "cm", "long_name": "grid y"}),
+            "x": ("x", np.arange(lat.nx) * lat.dx, {"units": "cm", "long_name": "grid x"}),
             "x_position": (("y", "x"), px, {"units": "cm", "long_name": "particle x (jittered)"}),
             "y_position": (("y", "x"), py, {"units": "cm", "long_name": "particle y (jittered)"}),
         },

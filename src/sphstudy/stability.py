@@ -13,6 +13,7 @@ import scipy.linalg
 
 from . import nonsymmetric
 from .registry import INTEGRATORS
+from .scenes import SCENES
 
 # Below this many unknowns a dense eigensolver is quicker and always converges.
 _DENSE_BELOW = 600
@@ -69,13 +70,13 @@ def lanczos_extreme(A, v0, end, max_steps=200, rtol=1e-12):
     return float(ritz)
 
 
-def extreme_eigenvalues(A, x, y, dx, L, H):
+def extreme_eigenvalues(A, x, y, dx, envelope):
     """(lambda_fastest, lambda_slowest) of the symmetric operator A on particles at (x, y): its most
-    negative eigenvalue, and the one closest to 0 (s^-1)."""
+    negative eigenvalue, and the one closest to 0 (s^-1); ``envelope``: the continuum's slowest mode
+    at the particles (``Scene.envelope``), the start of the search."""
     if A.shape[0] < _DENSE_BELOW:
         values = scipy.linalg.eigvalsh(A.toarray())
         return float(values[0]), float(values[-1])
-    envelope = np.sin(np.pi * x / L) * np.sin(np.pi * y / H)  # the continuum's slowest mode
     fastest = lanczos_extreme(A, _plane_wave_guess(A, x, y, dx, envelope), "lowest")
     slowest = lanczos_extreme(A, envelope, "highest")
     return fastest, slowest
@@ -93,12 +94,13 @@ def analyse(op, lat, case):
     x, y = lat.x[inner], lat.y[inner]
     explicit = [name for name, record in INTEGRATORS.items() if not record.implicit]
     A = op.A
+    scene = SCENES[case.scene]
+    envelope = scene.envelope(case, x, y)
     if op.symmetric:
-        fastest, slowest = extreme_eigenvalues(A, x, y, lat.dx, case.L, case.H)
+        fastest, slowest = extreme_eigenvalues(A, x, y, lat.dx, envelope)
         lambda_max = abs(fastest)
         limits = {f"dt_limit_{name}": dt_limit(name, lambda_max) for name in explicit}
     else:  # a complex spectrum: every dt lambda inside each scheme's region (nonsymmetric.py)
-        envelope = np.sin(np.pi * x / case.L) * np.sin(np.pi * y / case.H)
         values, slowest = nonsymmetric.extreme_eigenvalues(
             A, _plane_wave_guess(A, x, y, lat.dx, envelope))
         lambda_max = float(np.abs(values).max())
@@ -106,7 +108,7 @@ def analyse(op, lat, case):
     return {
         "lambda_max": lambda_max,
         "lambda_slowest": slowest,
-        "lambda_slowest_exact": -case.alpha * np.pi**2 * (1 / case.L**2 + 1 / case.H**2),
+        "lambda_slowest_exact": scene.slowest_rate(case),
         "dt_limit": limits.get(f"dt_limit_{case.integrator}", math.inf),
         **limits,
         "dt_limit_monaghan_cleary": monaghan_cleary_limit(case.h, case.alpha),

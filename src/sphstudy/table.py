@@ -37,7 +37,7 @@ CODE_TEXT = ("sphstudy_version", "sphstudy_commit", "python_version", "numpy_ver
              "scipy_version", "numba_version")
 # A completed case is "accurate" below this max |error| at t_end (percent of Ti), else "stable".
 ACCURATE_BELOW = 1.0
-# ... unless it left [min(Ti, Tb), max(Ti, Tb)] by more than this fraction of |Ti - Tb| on the way
+# ... unless it left its band [band_low, band_high] by more than this fraction of the band on the way
 # (max_overshoot): then "overshoot", whatever its error at t_end (Crank-Nicolson's ringing).
 OVERSHOOT_ABOVE = 0.01
 
@@ -208,16 +208,16 @@ def at_t_end(values):
 
 
 # The columns of final_rows that outcome reads.
-OUTCOME_COLUMNS = ("status", "max_abs_error", "max_overshoot", "Ti", "Tb")
+OUTCOME_COLUMNS = ("status", "max_abs_error", "max_overshoot", "band_low", "band_high")
 
 
 def outcome(frame):
     """Per row of ``final_rows`` (with OUTCOME_COLUMNS): the status of
-    a failed case, else "overshoot" (it left the band [Tb, Ti] by over OVERSHOOT_ABOVE of
-    |Ti - Tb|), "accurate" (max |error| at the final time below ACCURATE_BELOW percent of Ti) or
+    a failed case, else "overshoot" (it left its maximum-principle band by over OVERSHOOT_ABOVE
+    of the band's width), "accurate" (max |error| at the final time below ACCURATE_BELOW percent of Ti) or
     "stable"."""
     good = np.where(frame.max_abs_error < ACCURATE_BELOW, "accurate", "stable")
-    rings = frame.max_overshoot > OVERSHOOT_ABOVE * (frame.Ti - frame.Tb).abs()
+    rings = frame.max_overshoot > OVERSHOOT_ABOVE * (frame.band_high - frame.band_low)
     completed = np.where(rings, "overshoot", good)
     return pd.Series(np.where(frame.status == "completed", completed, frame.status), index=frame.index)
 
