@@ -169,6 +169,9 @@ for job, names in figures.jobs(FIGURES, FIGURE_JOBS).items():
         input:
             table=rules.table.output.table,
             cases=CASE_FILES if "contours" in names else [],  # the contours read case files
+            # the refined optimum, drawn by the figures that draw it when the study has one
+            refined=[rules.optimise.output[0]] if STUDY.optimise and any(
+                figures.FIGURES[name].refined for name in names) else [],
         output:
             [report(f"{OUT}/{file}", caption=f"report/{figure}.rst", category=STUDY.name,
                     subcategory="figures") for figure in names for file in FIGURES[figure]],
@@ -180,6 +183,7 @@ for job, names in figures.jobs(FIGURES, FIGURE_JOBS).items():
             sphstudy=SPHSTUDY,
             folder=lambda wildcards, output: Path(output[0]).parent,
             names=" ".join(names),
+            refined=lambda wildcards, input: f"--refined {input.refined}" if input.refined else "",
         shell:
             "{params.sphstudy} figures {input.table} --cases results/cases -o {params.folder}"
-            " --only {params.names} > {log} 2>&1"
+            " --only {params.names} {params.refined} > {log} 2>&1"

@@ -65,7 +65,7 @@ HSCAN = "name: hscan\ngrid:\n  h_over_dx: [1.2, 1.28]\nfixed: {n: 11, t_end: 0.0
 
 
 @pytest.mark.slow
-def test_a_study_sweeping_only_h_over_dx_gives_its_optimum_and_figures(tmp_path):
+def test_a_study_sweeping_only_h_over_dx_gives_its_optimum_and_figures(tmp_path, monkeypatch):
     """Issue 11's hscan config end to end: two tiny cases run, tabled, their optimum located (one
     grid minimum: the h/dx of smaller |centre error|), and the figures its grid allows drawn
     (Fig. 3 with one panel)."""
@@ -93,6 +93,15 @@ def test_a_study_sweeping_only_h_over_dx_gives_its_optimum_and_figures(tmp_path)
     written = plots.make_figures(load_table(tmp_path), names, None, tmp_path / "figs")
     assert all(png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for png in written if png.suffix == ".png")
     assert [p.name for p in written] == [f for name in names for f in FIGURES[name].files]
+    # The refined optimum: its zero crossings drawn on Fig. 3 at their h/dx, its minimum not.
+    pd.DataFrame({"kind": ["zero crossing", "max error minimum"], "h_over_dx": [1.234, 1.25]}).to_csv(
+        tmp_path / "h_opt.csv", index=False)
+    drawn = []
+    monkeypatch.setattr(plots, "_save", lambda fig, path: drawn.append(fig))
+    plots.make_figures(load_table(tmp_path), ["fig3_error_vs_h"], None, tmp_path / "figs",
+                       tmp_path / "h_opt.csv")
+    points = {(tuple(line.get_xdata()), tuple(line.get_ydata())) for ax in drawn[0].axes for line in ax.lines}
+    assert ((1.234,), (0.0,)) in points and not any(1.25 in x for x, _ in points)
 
 
 @pytest.mark.parametrize("seconds", [None, [[4.0, 5.0], [6.0, 7.0]]])

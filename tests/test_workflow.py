@@ -250,7 +250,9 @@ def test_tiny_study_end_to_end(tmp_path):
 def test_optimise_refines_the_crossing_a_grid_brackets(tmp_path):
     (tmp_path / "refine.yaml").write_text(
         "name: refine\ngrid:\n  h_over_dx: [1.2, 1.25, 1.3]\nfixed: {n: 21, ghost: true, dt: 0.01, "
-        "t_end: 8.0, times: [8.0]}\nfigures: []\noptimise: true\n")
+        "t_end: 8.0, times: [8.0]}\nfigures: [fig3_error_vs_h]\noptimise: true\n")
+    planned = snakemake(tmp_path, "-n", "-p", "--configfile", "refine.yaml").stdout
+    assert "--refined results/refine/h_opt.csv" in planned  # Fig. 3 waits for and draws the refined optimum
     snakemake(tmp_path, "-j2", "--configfile", "refine.yaml")
     refined = pd.read_csv(tmp_path / "results" / "refine" / "h_opt.csv").set_index("kind")
     crossing = refined.loc["zero crossing"]

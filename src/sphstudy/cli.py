@@ -245,7 +245,12 @@ def _figures(args):
     check_folder("-o", args.output)
     table = load_table(args.table)
     written = []
-    write_output(lambda: written.extend(plots.make_figures(table, names, args.cases, args.output)),
+    if args.refined is not None and not Path(args.refined).is_file():
+        print(f"sphstudy figures: --refined {args.refined}: no such file (the CSV of sphstudy optimise)",
+              file=sys.stderr)
+        return 2
+    write_output(lambda: written.extend(plots.make_figures(table, names, args.cases, args.output,
+                                                           args.refined)),
                  [args.output])
     for path in written:
         print(f"written {path}")
@@ -266,6 +271,8 @@ def _add_study_commands(sub):
     figures.add_argument("--cases", default="results/cases", help="folder of the case files "
                          "(default: results/cases)")
     figures.add_argument("-o", "--output", required=True, help="folder to write the figures to")
+    figures.add_argument("--refined", help="the study's refined optimum (h_opt.csv of sphstudy "
+                         "optimise), drawn on Fig. 3")
     figures.add_argument("--only", nargs="*", help=f"figures to draw, of {', '.join(FIGURES)} "
                          f"(default: {', '.join(PAPER_FIGURES)})")
     figures.set_defaults(handler=_figures)

@@ -14,23 +14,26 @@ from .case import canonical
 
 @dataclass(frozen=True)
 class Figure:
-    """A gathered figure: its ``name``, the grid axes its table must have (``needs``), and the
-    files it writes (``files``; ``{t}``: one file per output time, in canonical form). Drawn by
-    the function of the same name in sphstudy.plots."""
+    """A gathered figure: its ``name``, the grid axes its table must have (``needs``), the
+    files it writes (``files``; ``{t}``: one file per output time, in canonical form), and whether
+    it draws the refined optimum (``refined``: the ``sphstudy optimise`` CSV, where the study has
+    one). Drawn by the function of the same name in sphstudy.plots."""
 
     name: str
     needs: tuple
     files: tuple
+    refined: bool = False
 
-    def draw(self, table, paths, cases_dir):
-        """Write this figure's ``paths`` (its files, in order) from ``table`` and the case files
-        in ``cases_dir``."""
-        getattr(import_module(".plots", __package__), self.name)(table, paths, cases_dir)
+    def draw(self, table, paths, cases_dir, refined=None):
+        """Write this figure's ``paths`` (its files, in order) from ``table``, the case files in
+        ``cases_dir`` and, for a figure that draws it, the refined optimum's CSV ``refined``."""
+        draw = getattr(import_module(".plots", __package__), self.name)
+        draw(table, paths, cases_dir, refined) if self.refined else draw(table, paths, cases_dir)
 
 
 # The registry, in the order a config's default takes them (params/schema.yaml lists the same names).
 FIGURES = {figure.name: figure for figure in (
-    Figure("fig3_error_vs_h", ("h_over_dx",), ("fig3_error_vs_h.png",)),
+    Figure("fig3_error_vs_h", ("h_over_dx",), ("fig3_error_vs_h.png",), refined=True),
     Figure("contours", ("h_over_dx", "ghost"), ("contours_t{t}.png",)),
     Figure("timing", ("h_over_dx", "ghost"), ("timing.csv", "timing.png")),
     Figure("speed_vs_error", (), ("speed_vs_error.csv", "speed_vs_error.png")),

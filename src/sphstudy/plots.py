@@ -20,6 +20,7 @@ from .case import Case, case_from_name  # noqa: E402
 from .configs import check_figures  # noqa: E402
 from .figures import FIGURES, figure_files  # noqa: E402
 from .io import read_case  # noqa: E402
+from .optimise import XTOL  # noqa: E402
 from .table import (ACCURATE_BELOW, HAS_OUTPUT, OUTCOME_COLUMNS, OVERSHOOT_ABOVE, TIMINGS,  # noqa: E402
                     case_axes, final_rows, grid_axes, outcome)
 
@@ -50,16 +51,17 @@ OUTCOME_STYLE = {"accurate": ("o", "C2"), "stable": ("s", "C0"), "overshoot": ("
                  "unstable": ("X", "C3"), "refused": ("v", "k")}
 
 
-def make_figures(table, names, cases_dir, folder):
+def make_figures(table, names, cases_dir, folder, refined=None):
     """Write the figures ``names`` (registered in sphstudy.figures) of ``table`` into ``folder``;
-    their paths. A figure whose grid axes the table lacks is refused before any is drawn."""
+    their paths. ``refined``: the study's refined optimum (CSV of ``sphstudy optimise``), if any.
+    A figure whose grid axes the table lacks is refused before any is drawn."""
     check_figures(names, grid_axes(table), "this table")
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     written = []
     for name, files in figure_files(names, table.time.values).items():
         paths = [folder / file for file in files]
-        FIGURES[name].draw(table, paths, cases_dir)
+        FIGURES[name].draw(table, paths, cases_dir, refined)
         written += paths
     return written
 
@@ -88,12 +90,14 @@ def _save(fig, path):
     plt.close(fig)
 
 
-def fig3_error_vs_h(table, paths, cases_dir=None):
+def fig3_error_vs_h(table, paths, cases_dir=None, refined=None):
     """The paper's Fig. 3: centre error at the final time against h/dx, one panel per ghost setting
     (one panel if ghost is not swept) on one error axis, one line per resolution (and per value of
-    any other axis), the grid optimum ringed, the zero crossings as open diamonds on zero, the
+    any other axis), the grid optimum ringed, the zero crossings as open diamonds on zero (with
+    ``refined``, the CSV of ``sphstudy optimise``: its crossings as filled dots inside them), the
     paper's h_opt = 1.28 dashed; the legend below the panels."""
     t = float(table.time[-1])
+    crossings_found = _refined_crossings(refined)
     ghosts = list(table.ghost.values) if "ghost" in table.dims else [bool(table.attrs["ghost"])]
     fig, axes = plt.subplots(1, len(ghosts), figsize=(5.2 * len(ghosts) + 1, 5.4), sharex=True,
                              sharey=True, squeeze=False, layout="constrained")
@@ -113,6 +117,11 @@ def fig3_error_vs_h(table, paths, cases_dir=None):
             crossings = table.h_zero_crossing.sel(**point).dropna("crossing")
             ax.plot(crossings, np.zeros(crossings.size), "D", ms=size * 0.8, mfc="none", mec=colour,
                     mew=1.4)
+            if crossings_found is not None:
+                mine = crossings_found
+                for axis, value in point.items():
+                    mine = mine[mine[axis] == value] if axis in mine else mine
+                ax.plot(mine.h_over_dx, np.zeros(len(mine)), "o", ms=3, color=colour)
         ax.axhline(0.0, color="0.5", lw=0.8)
         ax.axvline(PAPER_H_OPT, color="k", ls="--", lw=1)
         ax.set_xlabel("smoothing length h / dx")
@@ -134,10 +143,21 @@ def fig3_error_vs_h(table, paths, cases_dir=None):
                 plt.Line2D([], [], ls="none", marker="D", ms=6, mfc="none", mec="0.3", mew=1.4)]
     labels += [f"paper's optimum h/dx = {PAPER_H_OPT}", "grid optimum (smallest |error|)",
                "zero crossing (interpolated)"]
+    if crossings_found is not None:
+        handles.append(plt.Line2D([], [], ls="none", marker="o", ms=3, color="0.3"))
+        labels.append(f"zero crossing (root finding on real runs, to {XTOL:g} in h/dx)")
     fig.legend(handles, labels, loc="outside lower center", ncols=3, fontsize=8)
     fig.suptitle("Centre error against smoothing length (cubic spline, Brookshaw Laplacian, "
                  f"{table.attrs.get('integrator', '')} dt = {table.attrs.get('dt', '')} s)", fontsize=10)
     _save(fig, paths[0])
+
+
+def _refined_crossings(path):
+    """The zero crossings of ``sphstudy optimise``'s CSV at ``path`` (a DataFrame), None without one."""
+    if path is None:
+        return None
+    frame = pd.read_csv(path)
+    return frame[frame.kind == "zero crossing"]
 
 
 def lattice_factor(table, paths, cases_dir=None):
@@ -409,7 +429,7 @@ def stability_map(table, paths, cases_dir=None):
     _log_scale(ax, "x")
     ax.set_xlabel("dt / exact stability limit (implicit schemes: / Euler's limit)")
     ax.set_title(f"Outcome against time step ('accurate': max |error| < {ACCURATE_BELOW:g} % of "
-                 f"Ti; 'overshoot': left [Tb, Ti] by > {100 * OVERSHOOT_ABOVE:g} % of |Ti - Tb|)",
+                 f"Ti; 'overshoot': left its band by > {100 * OVERSHOOT_ABOVE:g} % of its width)",
                  fontsize=9)
     ax.grid(alpha=0.3, which="both", axis="x")
     handles = [plt.Line2D([], [], ls="none", marker=marker, color=colour)
