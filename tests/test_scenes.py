@@ -106,6 +106,7 @@ def test_a_scene_parameter_is_refused_on_other_scenes(changes, parameter, scene)
     ({"scene": "disk", "jitter": 0.4}, "jitter"), ({"scene": "disk", "n": 5, "h_over_dx": 2.0,
                                                      "kernel": "quintic_spline"}, "h_over_dx"),
     ({"scene": "convective_plate", "hc": 1e-6, "k": 1e6}, "hc"),
+    ({"scene": "convective_plate", "ghost": False, "laplacian": "consistent"}, "ghost"),
 ])
 def test_a_scene_checks_its_own_geometry(changes, parameter):
     with pytest.raises(CaseError, match=rf"^{parameter} = "):
@@ -123,3 +124,21 @@ def test_nothing_outside_a_scene_entry_names_it():
         if path.name != "case.py":  # where the parameters are declared
             for parameter in SCENE_PARAMETERS:
                 assert not re.search(rf"\bcase\.{parameter}\b", text), (path.name, parameter)
+
+
+def test_an_operator_with_a_mode_that_does_not_decay_is_refused(monkeypatch):
+    """An explicit limit of 0 (an eigenvalue with real part >= 0) refuses the case with a failure
+    record saying why, under a given dt and under dt = auto alike, instead of dividing by it."""
+    from sphstudy import solver, stability
+    from sphstudy.solver import RunFailure
+
+    analyse = stability.analyse
+
+    def growing(op, lat, case):
+        return {**analyse(op, lat, case), "dt_limit": 0.0, "lambda_slowest": 1e-12}
+
+    monkeypatch.setattr(solver.stability, "analyse", growing)
+    for dt in (0.01, "auto"):
+        with pytest.raises(RunFailure, match="mode that does not decay") as failure:
+            solve(Case(n=11, dt=dt, t_end=0.1, times=(0.1,)))
+        assert failure.value.record.attrs["status"] == "refused"

@@ -21,3 +21,6 @@ def brookshaw_pairs(qi, rx, ry, r, kernel, h, volume, alpha):
 
 
 LAPLACIANS = {"brookshaw": brookshaw_pairs, "consistent": consistent.pair_weights}
+# Laplacians whose pair sum is conservative (K_qp = K_pq, f summing to zero over the particles), so
+# that a wall without images acts as an insulated one; the others impose no condition there.
+CONSERVATIVE = ("brookshaw",)

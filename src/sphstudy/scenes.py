@@ -53,12 +53,19 @@ class Rectangle(Scene):
         return case.n * self.ny(case)
 
     def check(self, case):
-        from .case import CaseError
+        from .case import CaseError, setting
+        from .laplacians import CONSERVATIVE
 
         rows = case.H / case.dx
         if abs(rows - round(rows)) > 1e-9 * rows or round(rows) < 2:
             raise CaseError(
                 f"<<H>> = {case.H!r} cm: must be a whole multiple (>= 2) of dx = L/(n-1) = {case.dx!r} cm")
+        free = [wall.kind for wall in self.walls(case) if not wall.held]
+        if free and not case.ghost and case.laplacian not in CONSERVATIVE:
+            raise CaseError(f"<<ghost>> = {case.ghost!r} with {setting('laplacian', case.laplacian)}: nothing would "
+                            f"impose this scene's {', '.join(sorted(set(free)))} walls (the Laplacian is "
+                            f"not conservative, so its truncated sum is not even an insulated wall); "
+                            f"use {setting('ghost', True)} or laplacian {', '.join(CONSERVATIVE)}")
 
     def particles(self, case, jitter=None):
         lat = lattice(case.L, case.H, case.n, case.jitter if jitter is None else jitter, case.seed)

@@ -80,7 +80,9 @@ def solve(case, progress=None):
     limits = stability.analyse(op, lat, case)
     T0 = scene.initial(case, lat)
     interior = lat.interior
-    stepped, dt_record = _apply_dt_rule(case, scene, lat, op, T0[interior], limits)
+    # An explicit limit of 0: some eigenvalue does not have a negative real part (nonsymmetric.py).
+    growing = not limits["dt_limit"] > 0
+    stepped, dt_record = (None, {}) if growing else _apply_dt_rule(case, scene, lat, op, T0[interior], limits)
     attrs = {
         "title": f"sphstudy case {case.name()}",
         "Conventions": "CF-1.11",
@@ -105,6 +107,11 @@ def solve(case, progress=None):
         **software_versions(),
         **run_metadata(),
     }
+    if growing:
+        reason = (f"refused: the operator has a mode that does not decay (largest real part of its "
+                  f"eigenvalues {limits['lambda_slowest']:.3g} s^-1; the continuum's slowest "
+                  f"{limits['lambda_slowest_exact']:.3g} s^-1), so no {case.integrator} step is stable")
+        raise RunFailure(reason, failure_record(attrs, "refused", reason))
     if stepped is None:
         reason = (f"refused: dt = 'accurate' found no step down to the explicit Euler limit "
                   f"{limits['dt_limit_euler']:.6g} s whose time error stays below the space error; "

@@ -1,0 +1,25 @@
+# Speed against error on the convective plate: snakemake -j2 --configfile params/convective_speed.yaml
+# FD and SPH side by side (the SPH cases are params/convective.yaml's, so their files are shared): each
+# method's Pareto front of solve time against max |error| at t = 8 s.
+name: convective_speed
+fixed: {scene: convective_plate, integrator: euler, dt: auto, t_end: 8.0, times: [0.5, 1.0, 4.0, 8.0]}
+figures: [speed_vs_error]
+cases:
+  - {n: 21, h_over_dx: 1.28, ghost: true}
+  - {n: 41, h_over_dx: 1.28, ghost: true}
+  - {n: 81, h_over_dx: 1.28, ghost: true}
+  - {n: 21, h_over_dx: 1.28, ghost: true, laplacian: consistent}
+  - {n: 41, h_over_dx: 1.28, ghost: true, laplacian: consistent}
+  - {n: 81, h_over_dx: 1.28, ghost: true, laplacian: consistent}
+  - {n: 21, method: fd, ghost: false}
+  - {n: 41, method: fd, ghost: false}
+  - {n: 81, method: fd, ghost: false}
+  - {n: 161, method: fd, ghost: false}
+  - {n: 41, method: fd, ghost: false, integrator: crank_nicolson, dt: accurate}
+  - {n: 81, method: fd, ghost: false, integrator: crank_nicolson, dt: accurate}
+  - {n: 41, laplacian: consistent, h_over_dx: 1.28, integrator: crank_nicolson, dt: accurate}
+  - {n: 81, laplacian: consistent, h_over_dx: 1.28, integrator: crank_nicolson, dt: accurate}
+  - {n: 161, laplacian: consistent, h_over_dx: 1.28, note: "the consistent Laplacian at the finest n"}
+  - {n: 41, h_over_dx: 1.28, ghost: false, note: "no images: every wall insulated"}
+  - {n: 41, laplacian: consistent, h_over_dx: 1.28, jitter: 0.2, note: "jittered particles"}
+  - {n: 81, laplacian: consistent, h_over_dx: 1.28, jitter: 0.2, note: "jittered particles"}
