@@ -16,7 +16,6 @@ cases:
   - {n: 81, method: fd, ghost: false}
   - {n: 41, method: fd, ghost: false, integrator: crank_nicolson, dt: accurate}
   - {n: 81, method: fd, ghost: false, integrator: crank_nicolson, dt: accurate}
-  - {n: 161, method: fd, ghost: false, integrator: crank_nicolson, dt: accurate}
   - {n: 41, laplacian: consistent, h_over_dx: 1.28, ghost: false, integrator: crank_nicolson, dt: accurate}
   - {n: 81, laplacian: consistent, h_over_dx: 1.28, ghost: false, integrator: crank_nicolson, dt: accurate}
   - {n: 161, laplacian: consistent, h_over_dx: 1.28, ghost: false, note: "the consistent Laplacian at the finest n"}

@@ -126,3 +126,27 @@ def test_timing_takes_the_whole_case_time_from_the_table(seconds):
     else:
         assert measured.case_seconds.tolist() == [7.0, 6.0, 4.0]
     assert set(frame.case_seconds[frame.source != MEASURED]) == {31.82, 23.53, 87.0}
+
+
+@pytest.mark.parametrize("scene, ghosts", [("convective_plate", "[true]"), ("disk", "[false, true]")])
+def test_each_scene_runs_through_the_table_and_figures(tmp_path, scene, ghosts):
+    """A tiny grid on each new scene: its case files make a table and the paper's figures; a ghost
+    axis of one value leaves the contours' other panels named, not a failure. The disk's fields are
+    NaN outside the circle and the table's errors finite."""
+    from sphstudy import plots, solve
+
+    (tmp_path / "s.yaml").write_text(
+        f"name: s\ngrid:\n  h_over_dx: [1.2, 1.28]\n  ghost: {ghosts}\n"
+        f"fixed: {{scene: {scene}, n: 11, dt: 0.01, t_end: 1.0, times: [1.0]}}\nfigures: []\n")
+    config = load_study(tmp_path / "s.yaml", schema=SCHEMA)
+    for case in config.cases:
+        write_case(solve(case), tmp_path / "cases" / f"{case.name()}.nc")
+    table = build_table(config, tmp_path / "cases")
+    assert bool(table.max_abs_error.notnull().all()) and float(table.max_abs_error.max()) < 50.0
+    names = ["fig3_error_vs_h", "contours", "speed_vs_error"]
+    written = plots.make_figures(table, names, tmp_path / "cases", tmp_path / "figs")
+    assert [p.name for p in written] == ["fig3_error_vs_h.png", "contours_t1.png", "speed_vs_error.csv",
+                                         "speed_vs_error.png"]
+    with xr.open_dataset(tmp_path / "cases" / f"{config.cases[0].name()}.nc") as ds:
+        empty = ds.T.isnull().isel(time=0).values
+    assert empty.any() == (scene == "disk") and not empty[5, 5]

@@ -246,7 +246,7 @@ def contours(table, paths, cases_dir):
               ("conventional SPH: h/dx = 1, no ghosts", False, CONVENTIONAL_H_OVER_DX)]
     files = {}  # each case file read once for all output times
     for _, ghost, h in panels:
-        if h in table.h_over_dx:
+        if h in table.h_over_dx and ghost in table.ghost:
             name = str(table.case.sel(**view, ghost=ghost, h_over_dx=h).values)
             files[ghost, h] = read_case(Path(cases_dir) / f"{name}.nc")
     for time, path in zip(table.time.values, paths):
@@ -265,7 +265,8 @@ def _contours_at(files, panels, view, time, path):
         ax.set_ylabel("y [cm]")
         ds = files.get((ghost, h))
         if ds is None or "T" not in ds:
-            why = f"h/dx = {h:g} not in the grid" if ds is None else f"no result: {ds.attrs['status']}"
+            why = (f"h/dx = {h:g}, ghost = {str(ghost).lower()} not in the grid" if ds is None
+                   else f"no result: {ds.attrs['status']}")
             ax.text(0.5, 0.5, why, ha="center", transform=ax.transAxes)
             continue
         at = ds.sel(time=time)
