@@ -147,8 +147,9 @@ def fig3_error_vs_h(table, paths, cases_dir=None, refined=None):
         handles.append(plt.Line2D([], [], ls="none", marker="o", ms=3, color="0.3"))
         labels.append(f"zero crossing (root finding on real runs, to {XTOL:g} in h/dx)")
     fig.legend(handles, labels, loc="outside lower center", ncols=3, fontsize=8)
-    fig.suptitle("Centre error against smoothing length (cubic spline, Brookshaw Laplacian, "
-                 f"{table.attrs.get('integrator', '')} dt = {table.attrs.get('dt', '')} s)", fontsize=10)
+    fixed = [f"{name} = {table.attrs[name]}" for name in ("scene", "kernel", "laplacian", "integrator", "dt")
+             if name in table.attrs]
+    fig.suptitle(f"Centre error against smoothing length ({', '.join(fixed)})", fontsize=10)
     _save(fig, paths[0])
 
 
