@@ -335,6 +335,16 @@ class Case:
                why="the kernel's support must exceed dx to reach any neighbour",
                low_text="1 / kernel support factor", needs=("kernel",)),
         tag="h")
+    # A smoothing length that varies in space (smoothing.py): h_wall_ratio h at the walls, h from
+    # h_blend dx inside on. Above 4 the walls' supports would dwarf the interior's.
+    h_wall_ratio: float = parameter(
+        1.0, "1", "smoothing length at the walls / h in the interior (h_over_dx), blended over "
+        "h_blend; 1: constant h. The walls' h/dx must exceed 1 / kernel support factor too",
+        Number(0.0, 4.0, closed_above=True), tag="hw")
+    h_blend: float = parameter(
+        4.0, "1", "width (in dx) over which the smoothing length blends from the walls' to the interior's",
+        Number(0.0), used_only_if=(lambda case: case.h_wall_ratio != 1.0, "<<h_wall_ratio>> != 1"),
+        tag="blend")
     ghost: bool = parameter(True, "", "ghost (virtual) particles at the walls", Flag())
     kernel: str = parameter("cubic_spline", "", "smoothing kernel", Choice(KERNELS))
     laplacian: str = parameter("brookshaw", "", "SPH Laplacian", Choice(LAPLACIANS))
@@ -381,6 +391,7 @@ class Case:
             object.__setattr__(self, name, declared.check.check(self, name, getattr(self, name)))
         self._check_rows()
         self._check_unused_parameters()
+        self._check_wall_smoothing()
         self._check_size()
         if self.dt_rule is None:
             for t in self.times:
@@ -393,6 +404,17 @@ class Case:
             raise CaseError(
                 f"<<H>> = {self.H!r} cm: must be a whole multiple (>= 2) of dx = L/(n-1) = {self.dx!r} cm"
             )
+
+    def _check_wall_smoothing(self):
+        """The walls' smoothing length, like the interior's, must let the kernel reach a neighbour."""
+        low = 1.0 / KERNELS[self.kernel].support_factor
+        if not self.h_wall_ratio * self.h_over_dx > low:
+            raise CaseError(
+                f"<<h_wall_ratio>> = {self.h_wall_ratio!r}: the walls' h/dx = h_wall_ratio * h_over_dx = "
+                f"{self.h_wall_ratio * self.h_over_dx:g} must exceed 1 / kernel support factor = {low:g} "
+                f"(the kernel's support must exceed dx to reach any neighbour); with "
+                f"{setting('h_over_dx', self.h_over_dx)} and {setting('kernel', self.kernel)} the allowed "
+                f"range is ({low / self.h_over_dx:g}, {PARAMETERS['h_wall_ratio'].check.high:g}]")
 
     def uses(self, name):
         """(whether parameter ``name`` changes this case's result, when it does as message text):
@@ -492,6 +514,12 @@ class Case:
     def h(self):
         """Smoothing length (cm)."""
         return self.h_over_dx * self.dx
+
+    @property
+    def h_range(self):
+        """(smallest, largest) smoothing length (cm) of the field (smoothing.py): h and the walls'
+        h_wall_ratio h. The stability estimate takes the smallest, the neighbour estimate the largest."""
+        return (self.h * min(1.0, self.h_wall_ratio), self.h * max(1.0, self.h_wall_ratio))
 
     @property
     def ny(self):

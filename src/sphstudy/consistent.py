@@ -40,11 +40,18 @@ def pair_weights(qi, rx, ry, r, kernel, h, volume, alpha):
     f_q = sum_p K_qp (T_q - T_p), for the pairs of ``operator.sph_pairs`` (r = x_q - x_p).
 
     K_qp = -alpha V W_qp (beta_q . P(xi_qp)) / h^2, beta_q = M_q^-1 (0, 0, 1, 0, 1) (module doc).
-    Raises CaseError if some particle's neighbours cannot fix a quadratic.
+    ``h``: one smoothing length, or each pair's; W_qp takes the pair's, while the offsets xi are in
+    units of one length per particle q, the largest h of its pairs (one D_q per particle, so the
+    fit stays exact on quadratics). Raises CaseError if some particle's neighbours cannot fix a
+    quadratic.
     """
-    P = basis(-rx / h, -ry / h)  # offsets of the neighbour from the particle, in units of h
-    weight = volume * kernel.value(r, h)
     count = int(qi.max()) + 1 if qi.size else 0
+    h_pair = np.broadcast_to(np.asarray(h, dtype=float), qi.shape)
+    scale = np.zeros(count)
+    np.maximum.at(scale, qi, h_pair)
+    h = scale[qi]
+    P = basis(-rx / h, -ry / h)  # offsets of the neighbour from the particle, in units of h
+    weight = volume * kernel.value(r, h_pair)
     M = moment_matrices(qi, P, weight, count)
     eigenvalues = np.linalg.eigvalsh(M)
     if count and (eigenvalues[:, 0] <= _SMALLEST_RCOND * eigenvalues[:, -1]).any():

@@ -16,6 +16,7 @@ from .neighbours import pairs_within
 from .particles import no_ghosts
 from .registry import METHODS as _RECORDS
 from .scenes import SCENES
+from .smoothing import smoothing_lengths
 
 
 def is_symmetric(A):
@@ -40,14 +41,24 @@ class Operator:
 
 def sph_pairs(lat, ghosts, kernel, laplacian, h, alpha):
     """Interior particle q, neighbour p (real, or ghost numbered after the reals) and weight K_qp of
-    every SPH pair within the kernel's support."""
+    every SPH pair within the kernel's support.
+
+    ``h`` (cm): one smoothing length, or one per real particle (``smoothing.smoothing_lengths``);
+    a ghost carries its source's, and a pair takes h_qp = (h_q + h_p) / 2, within whose support
+    it must lie. The search reaches the support of the largest h. With every h equal this is the
+    constant-h operator exactly (the distance test is the search's own, r^2 < support^2)."""
     px = np.concatenate([lat.x, ghosts.x])
     py = np.concatenate([lat.y, ghosts.y])
+    h_real = np.broadcast_to(np.asarray(h, dtype=float), lat.x.shape)
+    h_all = np.concatenate([h_real, h_real[ghosts.source]])
     rows = lat.interior
-    qi, pj = pairs_within(lat.x[rows], lat.y[rows], px, py, kernel.support(h))
+    qi, pj = pairs_within(lat.x[rows], lat.y[rows], px, py, kernel.support(h_all.max()))
+    h_pair = 0.5 * (h_real[rows][qi] + h_all[pj])
     rx, ry = lat.x[rows][qi] - px[pj], lat.y[rows][qi] - py[pj]
+    inside = rx * rx + ry * ry < kernel.support(h_pair) ** 2
+    qi, pj, rx, ry, h_pair = qi[inside], pj[inside], rx[inside], ry[inside], h_pair[inside]
     r = np.hypot(rx, ry)
-    return qi, pj, LAPLACIANS[laplacian](qi, rx, ry, r, kernel, h, lat.volume, alpha)
+    return qi, pj, LAPLACIANS[laplacian](qi, rx, ry, r, kernel, h_pair, lat.volume, alpha)
 
 
 def five_point_pairs(lat, alpha):
@@ -84,7 +95,8 @@ def fold(lat, ghosts, qi, pj, K):
 
 
 def assemble_full(lat, ghosts, kernel, laplacian, h, alpha):
-    """The SPH operator's interior rows over all real columns: (M, c, neighbours) of ``fold``."""
+    """The SPH operator's interior rows over all real columns: (M, c, neighbours) of ``fold``
+    (``h``: one, or one per real particle, as in ``sph_pairs``)."""
     return fold(lat, ghosts, *sph_pairs(lat, ghosts, kernel, laplacian, h, alpha))
 
 
@@ -103,10 +115,13 @@ def assemble(lat, ghosts, kernel, laplacian, h, alpha, edge_temperature):
 
 
 def sph_method(case, lat):
-    """(operator, ghosts) of SPH: the case's kernel and Laplacian, with ghosts if asked for."""
+    """(operator, ghosts) of SPH: the case's kernel, Laplacian and smoothing lengths (constant, or
+    varying towards the walls: ``smoothing``), with ghosts if asked for, imaging every particle
+    within the largest support of a wall."""
     scene, kernel = SCENES[case.scene], KERNELS[case.kernel]
-    ghosts = scene.ghosts(case, lat, kernel.support(case.h)) if case.ghost else no_ghosts()
-    op = assemble(lat, ghosts, kernel, case.laplacian, case.h, case.alpha, scene.edge_temperature(case))
+    h = smoothing_lengths(case, lat.x, lat.y)
+    ghosts = scene.ghosts(case, lat, kernel.support(h.max())) if case.ghost else no_ghosts()
+    op = assemble(lat, ghosts, kernel, case.laplacian, h, case.alpha, scene.edge_temperature(case))
     return op, ghosts
 
 

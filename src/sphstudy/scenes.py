@@ -1,8 +1,11 @@
 """Scenes: the initial and boundary data of a benchmark, with its analytical solution.
 
-A scene says what the walls do (here: held at a temperature, so ghosts are Dirichlet images) and
-gives the exact field used to measure the error. A new scene is one class added to ``SCENES``.
+A scene says what the walls do (here: held at a temperature, so ghosts are Dirichlet images),
+where they are (``wall_distance``, for a smoothing length that varies near them) and gives the
+exact field used to measure the error. A new scene is one class added to ``SCENES``.
 """
+import numpy as np
+
 from .analytic import plate_temperature
 from .particles import dirichlet_ghosts
 
@@ -27,6 +30,10 @@ class Plate:
 
     def ghosts(self, case, lat, reach):
         return dirichlet_ghosts(lat, reach, case.Tb)
+
+    def wall_distance(self, case, x, y):
+        """Distance (cm) of the points (x, y) to the nearest of the four edges."""
+        return np.minimum(np.minimum(x, case.L - x), np.minimum(y, case.H - y))
 
     def exact(self, case, x, y, t):
         """Analytical T at the points (x, y) at time t (s)."""

@@ -4,7 +4,8 @@ Brookshaw's interior block is symmetric negative definite (uniform volumes, radi
 its eigenvalues are real and negative; an explicit scheme with real-axis stability interval
 [-c, 0] is stable for dt <= c / |lambda|max. A non-symmetric operator (the consistent Laplacian)
 has a complex spectrum: its limits come from ``nonsymmetric``. The Monaghan-Cleary estimate
-0.15 h^2 / alpha is reported beside them for comparison. Eigenvalues in s^-1, limits in s.
+0.15 h^2 / alpha (at the smallest h, where h varies) is reported beside them for comparison.
+Eigenvalues in s^-1, limits in s.
 """
 import math
 
@@ -109,5 +110,5 @@ def analyse(op, lat, case):
         "lambda_slowest_exact": -case.alpha * np.pi**2 * (1 / case.L**2 + 1 / case.H**2),
         "dt_limit": limits.get(f"dt_limit_{case.integrator}", math.inf),
         **limits,
-        "dt_limit_monaghan_cleary": monaghan_cleary_limit(case.h, case.alpha),
+        "dt_limit_monaghan_cleary": monaghan_cleary_limit(case.h_range[0], case.alpha),
     }
