@@ -8,7 +8,7 @@
 name: varying_h
 grid:
   n: [41, 81]
-  h_over_dx: [1.0, 1.05, 1.1, 1.15, 1.2, 1.25, 1.28, 1.3, 1.35, 1.4, 1.5]
+  h_over_dx: [1.0, 1.05, 1.1, 1.2, 1.25, 1.28, 1.3, 1.4]
   h_wall_ratio: [0.8, 0.9, 1.1, 1.25, 1.5]
   h_blend: [2.0, 4.0, 8.0]
   ghost: [false, true]
@@ -22,44 +22,32 @@ cases:
   - {n: 41, h_over_dx: 1.0, ghost: false}
   - {n: 41, h_over_dx: 1.05, ghost: false}
   - {n: 41, h_over_dx: 1.1, ghost: false}
-  - {n: 41, h_over_dx: 1.15, ghost: false}
   - {n: 41, h_over_dx: 1.2, ghost: false}
   - {n: 41, h_over_dx: 1.25, ghost: false}
   - {n: 41, h_over_dx: 1.28, ghost: false}
   - {n: 41, h_over_dx: 1.3, ghost: false}
-  - {n: 41, h_over_dx: 1.35, ghost: false}
   - {n: 41, h_over_dx: 1.4, ghost: false}
-  - {n: 41, h_over_dx: 1.5, ghost: false}
   - {n: 41, h_over_dx: 1.0, ghost: true}
   - {n: 41, h_over_dx: 1.05, ghost: true}
   - {n: 41, h_over_dx: 1.1, ghost: true}
-  - {n: 41, h_over_dx: 1.15, ghost: true}
   - {n: 41, h_over_dx: 1.2, ghost: true}
   - {n: 41, h_over_dx: 1.25, ghost: true}
   - {n: 41, h_over_dx: 1.28, ghost: true}
   - {n: 41, h_over_dx: 1.3, ghost: true}
-  - {n: 41, h_over_dx: 1.35, ghost: true}
   - {n: 41, h_over_dx: 1.4, ghost: true}
-  - {n: 41, h_over_dx: 1.5, ghost: true}
   - {n: 81, h_over_dx: 1.0, ghost: false}
   - {n: 81, h_over_dx: 1.05, ghost: false}
   - {n: 81, h_over_dx: 1.1, ghost: false}
-  - {n: 81, h_over_dx: 1.15, ghost: false}
   - {n: 81, h_over_dx: 1.2, ghost: false}
   - {n: 81, h_over_dx: 1.25, ghost: false}
   - {n: 81, h_over_dx: 1.28, ghost: false}
   - {n: 81, h_over_dx: 1.3, ghost: false}
-  - {n: 81, h_over_dx: 1.35, ghost: false}
   - {n: 81, h_over_dx: 1.4, ghost: false}
-  - {n: 81, h_over_dx: 1.5, ghost: false}
   - {n: 81, h_over_dx: 1.0, ghost: true}
   - {n: 81, h_over_dx: 1.05, ghost: true}
   - {n: 81, h_over_dx: 1.1, ghost: true}
-  - {n: 81, h_over_dx: 1.15, ghost: true}
   - {n: 81, h_over_dx: 1.2, ghost: true}
   - {n: 81, h_over_dx: 1.25, ghost: true}
   - {n: 81, h_over_dx: 1.28, ghost: true}
   - {n: 81, h_over_dx: 1.3, ghost: true}
-  - {n: 81, h_over_dx: 1.35, ghost: true}
   - {n: 81, h_over_dx: 1.4, ghost: true}
-  - {n: 81, h_over_dx: 1.5, ghost: true}
