@@ -1,8 +1,9 @@
 """Scenes: a benchmark's geometry, the kind of each wall, its initial data and its exact solution.
 
 A scene says what the solver builds and nothing more: its particles (which are held at a wall
-temperature), the ghosts its walls need (none where no wall needs them), the grid method's stencil
-and the exact field the error is measured against. The Case parameters a scene reads are listed in
+temperature), the ghosts its walls need (none where no wall needs them), the grid method's stencil,
+the exact field the error is measured against, and where its walls are (``wall_distance``,
+for a smoothing length that varies near them). The Case parameters a scene reads are listed in
 its ``uses`` (the others must keep their defaults). A new scene is one entry in ``SCENES``; nothing
 outside its entry names it. Light to import: numpy only (``import sphstudy.case`` reads ``SCENES``).
 """
@@ -205,7 +206,7 @@ class Disk(Scene):
             raise CaseError(f"<<jitter>> = {case.jitter!r}: on the disk must be below "
                             f"{disk.GAP / np.sqrt(2.0):.4f}, so that no shifted particle reaches the "
                             f"circle (the lattice sites nearest it are {disk.GAP:g} dx away)")
-        reach = KERNELS[case.kernel].support(case.h)
+        reach = KERNELS[case.kernel].support(case.h_range[1])
         if case.method == "sph" and case.ghost and reach > case.R:
             raise CaseError(f"<<h_over_dx>> = {case.h_over_dx!r}: the kernel's support {reach:.4g} cm "
                             f"exceeds the disk radius R = {case.R!r} cm, and the images through the "
