@@ -1,7 +1,7 @@
 """SPH Laplacians: pair weights K_qp (s^-1) of f_q = sum_p K_qp (T_q - T_p), from the pairs of
 ``operator.sph_pairs`` (interior particle q, offsets r = x_q - x_p and distances), the kernel, h
-(each pair's, h_qp = (h_q + h_p) / 2, or one for all), the volume and alpha. A new Laplacian is one function added to ``LAPLACIANS``; they are vectorised
-numpy (the operator is assembled once per case).
+(each pair's, h_qp = (h_q + h_p) / 2, or one for all), the volume and alpha. A new Laplacian is one
+function added to ``LAPLACIANS``; they are vectorised numpy (the operator is assembled once per case).
 """
 from . import consistent
 

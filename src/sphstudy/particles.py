@@ -131,7 +131,8 @@ def wall_images(lat, reach, walls, five_point=False):
         for wy in (2, 3):
             sign_x, offset_x = walls[wx].image(distance[wx])
             sign_y, offset_y = walls[wy].image(distance[wy])
-            add(near[wx] & near[wy], mirrored[wx], mirrored[wy], sign_x * sign_y, offset_x + sign_x * offset_y)
+            add(near[wx] & near[wy], mirrored[wx], mirrored[wy], sign_x * sign_y,
+                offset_x + sign_x * offset_y)
     return Ghosts(
         x=np.concatenate(xs), y=np.concatenate(ys), source=np.concatenate(sources),
         sign=np.concatenate(signs).astype(float), offset=np.concatenate(offsets).astype(float),

@@ -91,7 +91,8 @@ register(Integrator("backward_euler", implicit=True, order=1, rhs_per_step=3, th
 # SPH's neighbours: the lattice sites within the kernel's support, pi s^2 / dx^2, at the largest h
 # (with h_wall_ratio != 1 the smoothing length varies: smoothing.py).
 register(Method("sph", uses=("h_over_dx", "h_wall_ratio", "ghost", "kernel", "laplacian", "jitter"),
-                neighbours=lambda case: math.pi * (KERNELS[case.kernel].support(case.h_range[1]) / case.dx) ** 2,
+                neighbours=lambda case: math.pi * (KERNELS[case.kernel].support(case.h_range[1])
+                                                   / case.dx) ** 2,
                 head=("h_over_dx", "ghost")))
 # The five-point finite-difference reference: no kernel, so no h and no ghost particles.
 register(Method("fd", uses=(), neighbours=lambda case: 4.0, fixes={"ghost": False}))

@@ -19,7 +19,12 @@ FIVE_POINT_REACH = 1.2
 
 
 class Scene:
-    """The interface every scene gives (see the module docstring); defaults for the common parts."""
+    """The interface every scene gives, with defaults for the common parts. Each scene also defines:
+    ``extent`` (width, height of its output grid, cm), ``particle_estimate``, ``particles`` (a
+    ``particles.Lattice``), ``ghosts`` (the images within a reach), ``fd`` (the grid reference's
+    lattice, ghosts and pairs), ``held_temperature``, ``exact``, ``slowest_rate`` and ``envelope``
+    (the continuum's slowest mode: the stability analysis' check and start), ``shortest_time`` (of
+    the exact series) and ``wall_distance``."""
 
     name = ""
     uses = ()  # Case parameters this scene reads, beyond those every scene reads
@@ -63,13 +68,13 @@ class Rectangle(Scene):
                 f"<<H>> = {case.H!r} cm: must be a whole multiple (>= 2) of dx = L/(n-1) = {case.dx!r} cm")
         free = [wall.kind for wall in self.walls(case) if not wall.held]
         if free and not case.ghost and case.laplacian not in CONSERVATIVE:
-            raise CaseError(f"<<ghost>> = {case.ghost!r} with {setting('laplacian', case.laplacian)}: nothing would "
-                            f"impose this scene's {', '.join(sorted(set(free)))} walls (the Laplacian is "
-                            f"not conservative, so its truncated sum is not even an insulated wall); "
+            raise CaseError(f"<<ghost>> = {case.ghost!r} with {setting('laplacian', case.laplacian)}: "
+                            f"nothing would impose this scene's {', '.join(sorted(set(free)))} walls "
+                            f"(the Laplacian is not conservative, so its truncated sum is not even an insulated wall); "
                             f"use {setting('ghost', True)} or laplacian {', '.join(CONSERVATIVE)}")
 
-    def particles(self, case, jitter=None):
-        lat = lattice(case.L, case.H, case.n, case.jitter if jitter is None else jitter, case.seed)
+    def particles(self, case):
+        lat = lattice(case.L, case.H, case.n, case.jitter, case.seed)
         walls = self.walls(case)
         at = [lat.x == 0.0, lat.x == lat.L, lat.y == 0.0, lat.y == lat.H]
         held = np.zeros(lat.x.size, dtype=bool)
@@ -81,12 +86,12 @@ class Rectangle(Scene):
         return wall_images(lat, reach, self.walls(case))
 
     def fd(self, case):
-        """(lattice, ghosts, pairs) of five-point FD: the unjittered lattice, the images a free wall's
-        particles need for their outer neighbour (the ghost-node rule of each wall), the pairs
-        K = -alpha / dx^2 to each of the four neighbours (second order)."""
+        """(lattice, ghosts, pairs) of five-point FD: the lattice (FD takes no jitter), the images a
+        free wall's particles need for their outer neighbour (the ghost-node rule of each wall), the
+        pairs K = -alpha / dx^2 to each of the four neighbours (second order)."""
         from .neighbours import pairs_within
 
-        lat = self.particles(case, jitter=0.0)
+        lat = self.particles(case)
         reach = FIVE_POINT_REACH * lat.dx
         ghosts = wall_images(lat, reach, self.walls(case), five_point=True)
         rows = lat.interior
