@@ -4,7 +4,8 @@
 # Run: snakemake -j2 --configfile params/varying_h.yaml (about 3 minutes on 2 cores).
 # The constant h is listed under cases: at h_wall_ratio = 1 the blend changes nothing, so h_blend
 # must keep its default there and the constant cases cannot be part of the grid's product. The
-# table is therefore a list of cases (dimension case); read it with pandas (docs/study.md).
+# table is therefore a list of cases (dimension case): speed against error is its figure; read
+# the rest with pandas (docs/study.md).
 name: varying_h
 grid:
   n: [41, 81]
@@ -17,7 +18,7 @@ fixed:
   dt: 0.001
   t_end: 8.0
   times: [1.0, 4.0, 8.0]
-figures: []
+figures: [speed_vs_error]
 cases:
   - {n: 41, h_over_dx: 1.0, ghost: false}
   - {n: 41, h_over_dx: 1.05, ghost: false}

@@ -214,7 +214,7 @@ def error_vs_time(table, paths, cases_dir=None):
     signed.axhline(0.0, color="0.5", lw=0.8)
     signed.set_ylabel("centre error, (T_exact - T) / Ti [%]")
     _log_scale(largest, "y")
-    largest.set_ylabel("max |error| over interior particles [% of Ti]")
+    largest.set_ylabel("max |error| over evolving particles [% of Ti]")
     for ax in (signed, largest):
         ax.axvline(8.0, color="k", ls="--", lw=0.8)
         ax.set_xlabel("time [s] (dashed: the paper's last output, 8 s)")
@@ -390,7 +390,7 @@ def speed_vs_error(table, paths, cases_dir=None):
         ax.scatter([], [], marker=marker, facecolors="none", edgecolors="0.4", label=f"n = {n}")
     _log_scale(ax, "x")
     _log_scale(ax, "y")
-    ax.set_xlabel("max |error| over interior particles at t_end [% of Ti]")
+    ax.set_xlabel("max |error| over evolving particles at t_end [% of Ti]")
     ax.set_ylabel("solve time (time stepping) [s]")
     ax.set_title("Cost against accuracy: every completed case\n(SPH points labelled by h/dx)",
                  fontsize=10)
