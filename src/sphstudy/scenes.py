@@ -70,7 +70,8 @@ class Rectangle(Scene):
         if free and not case.ghost and case.laplacian not in CONSERVATIVE:
             raise CaseError(f"<<ghost>> = {case.ghost!r} with {setting('laplacian', case.laplacian)}: "
                             f"nothing would impose this scene's {', '.join(sorted(set(free)))} walls "
-                            f"(the Laplacian is not conservative, so its truncated sum is not even an insulated wall); "
+                            "(the Laplacian is not conservative, so its truncated sum is not even an "
+                            "insulated wall); "
                             f"use {setting('ghost', True)} or laplacian {', '.join(CONSERVATIVE)}")
 
     def particles(self, case):
