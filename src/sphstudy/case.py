@@ -103,6 +103,17 @@ def canonical(value):
     return str(value)
 
 
+def _reader(convert, what):
+    """A check's ``parse``: ``convert`` of the command-line text, or a ValueError saying it must be
+    ``what``."""
+    def parse(text):
+        try:
+            return convert(text)
+        except ValueError:
+            raise ValueError(f"{text!r}: must be {what}") from None
+    return staticmethod(parse)
+
+
 # The checks a parameter declares: each validates a value (raising CaseError naming the parameter)
 # and returns it in its stored form, says what it allows (README table, --help) and reads the
 # value's command-line text. ``needs``: parameters that must be checked before it.
@@ -159,12 +170,7 @@ class Whole:
     def allowed(self):
         return f">= {self.low}" if self.limit is None else f"in [{self.low}, 2**{int(math.log2(self.limit))})"
 
-    @staticmethod
-    def parse(text):
-        try:
-            return int(text)
-        except ValueError:
-            raise ValueError(f"{text!r}: must be a whole number") from None
+    parse = _reader(int, "a whole number")
 
 
 @dataclass(frozen=True)
@@ -208,12 +214,7 @@ class Number:
         text = self._interval(low) if math.isfinite(self.high) else f"> {low}"
         return text + (", not 0" if self.nonzero else "")
 
-    @staticmethod
-    def parse(text):
-        try:
-            return float(text)
-        except ValueError:
-            raise ValueError(f"{text!r}: must be a number") from None
+    parse = _reader(float, "a number")
 
 
 @dataclass(frozen=True)

@@ -114,6 +114,7 @@ def wall_images(lat, reach, walls, five_point=False):
     distance = [lat.x, lat.L - lat.x, lat.y, lat.H - lat.y]
     mirrored = [-lat.x, 2 * lat.L - lat.x, -lat.y, 2 * lat.H - lat.y]
     near = [(d > 0) & (d < reach) & (not five_point or not wall.held) for d, wall in zip(distance, walls)]
+    images = [wall.image(d) for wall, d in zip(walls, distance)]  # (sign, offset) per wall
     xs, ys, sources, signs, offsets = [], [], [], [], []
 
     def add(mask, gx, gy, sign, offset):
@@ -126,11 +127,10 @@ def wall_images(lat, reach, walls, five_point=False):
 
     for w in range(4):
         gx, gy = (mirrored[w], lat.y) if w < 2 else (lat.x, mirrored[w])
-        add(near[w], gx, gy, *walls[w].image(distance[w]))
+        add(near[w], gx, gy, *images[w])
     for wx in () if five_point else (0, 1):
         for wy in (2, 3):
-            sign_x, offset_x = walls[wx].image(distance[wx])
-            sign_y, offset_y = walls[wy].image(distance[wy])
+            (sign_x, offset_x), (sign_y, offset_y) = images[wx], images[wy]
             add(near[wx] & near[wy], mirrored[wx], mirrored[wy], sign_x * sign_y,
                 offset_x + sign_x * offset_y)
     return Ghosts(
