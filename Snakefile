@@ -17,7 +17,7 @@ from pathlib import Path
 import sphstudy
 import yaml
 from snakemake.settings.types import DeploymentMethod
-from sphstudy import batch, configs, figures
+from sphstudy import batch, configs, cost, figures
 
 
 report: "report/workflow.rst"
@@ -85,7 +85,7 @@ for name, cases in BATCHES.items():
         threads: BATCH_THREADS
         resources:
             # minutes and MB for a cluster's scheduler, from the cost model with a wide margin
-            runtime=max(10, round(3 * sum(map(batch.estimated_seconds, cases)) / 60)),
+            runtime=max(10, round(3 * sum(map(cost.estimated_seconds, cases)) / 60)),
         shell:
             "{params.sphstudy} batch --jobs {threads} {output} > {log} 2>&1"
 

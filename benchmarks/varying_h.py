@@ -4,7 +4,7 @@ Run, after the study:  snakemake -j2 --configfile params/varying_h.yaml
                        python benchmarks/varying_h.py [--jobs 2]
 Reads results/varying_h/errors.csv (every line: n, ghost, h_wall_ratio, h_blend over the interior
 h/dx; the constant h is h_wall_ratio = 1) and finds each line's smallest max |error| at t = 8 s by
-Brent's bounded minimiser on real runs (``optimise.max_error_minimum``, as ``sphstudy optimise``
+Brent's bounded minimiser on real runs (``refine_optimum.max_error_minimum``, as ``sphstudy optimise``
 does for a grid) around the grid minimum and inside every interval where the centre error changes
 sign (``searches``), then reruns the best
 constant and the best varying case of each (n, ghost) three times for their cost: neighbours,
@@ -20,8 +20,8 @@ import pandas as pd
 import xarray as xr
 from joblib import Parallel, delayed
 
-from sphstudy.case import case_from_name
-from sphstudy.optimise import brackets, max_error_minimum
+from sphstudy.names import case_from_name
+from sphstudy.refine_optimum import brackets, max_error_minimum
 from sphstudy.provenance import git_commit, run_metadata
 from sphstudy.solver import build, solve
 
@@ -35,7 +35,7 @@ def searches(final):
 
     The max error dips sharply where the centre error changes sign (it is the centre's there), so
     besides the grid minimum's neighbours every grid interval whose centre errors have opposite
-    signs is searched (``optimise.brackets``'s crossings): a notch between two grid points would
+    signs is searched (``refine_optimum.brackets``'s crossings): a notch between two grid points would
     otherwise be missed (the constant h at n = 81 without ghosts: 0.017 % at h/dx 1.085, against
     0.22 % at the grid's 1.1)."""
     found, grid = [], []

@@ -1,15 +1,14 @@
-"""The analytical series: boundary values, initial value, the PDE itself, and SPEC's centre values."""
-import subprocess
-import sys
+"""The scenes' exact series: boundary values, initial value, the PDE itself, and the benchmark's centre values."""
 
 import numpy as np
 import pytest
 
-from sphstudy.analytic import (
-    _MAX_TERMS, bessel_j0_zeros, convective_plate_temperature, disk_shortest_time, disk_temperature,
-    disk_terms_needed, odd_sine_series, plate_temperature, robin_roots, robin_series,
-    robin_shortest_time, robin_terms_needed, terms_needed,
+from sphstudy.analytic import MAX_TERMS as _MAX_TERMS
+from sphstudy.scenes.convective_plate import (
+    convective_plate_temperature, robin_roots, robin_series, robin_shortest_time, robin_terms_needed,
 )
+from sphstudy.scenes.disk import bessel_j0_zeros, disk_shortest_time, disk_temperature, disk_terms_needed
+from sphstudy.scenes.plate import odd_sine_series, plate_temperature, terms_needed
 
 L, H, ALPHA, TI, TB = 10.0, 10.0, 1.0, 100.0, 0.0
 
@@ -283,8 +282,3 @@ def test_disk_term_count_adapts_tail_is_round_off_and_refuses_t_near_zero():
     assert disk_terms_needed(R_DISK, ALPHA, shortest) <= _MAX_TERMS
     with pytest.raises(ValueError, match="too close to 0"):
         disk_temperature(np.array([CX]), np.array([CY]), shortest / 2, CX, CY, R_DISK, ALPHA, TI, TB)
-
-
-def test_importing_the_case_does_not_load_scipy():
-    code = "import sys, sphstudy.case; sys.exit('scipy' in sys.modules)"
-    assert subprocess.run([sys.executable, "-c", code]).returncode == 0

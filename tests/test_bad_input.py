@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from sphstudy import Case, CaseError
+from sphstudy import Case, CaseError, cost
 from sphstudy.cli import CANNOT_WRITE, main
 from sphstudy.configs import ConfigError, StrictLoader, load_study
 from sphstudy.io import CaseData, write_case
@@ -223,8 +223,19 @@ def test_allow_large_lets_a_large_case_through_and_leaves_its_name():
     with pytest.raises(CaseError, match="allow_large: true"):
         Case(**many)
     assert Case(**many, allow_large=True).name() == "plate_n41_h1.28_ghost1_dt0.000001_t_end200"
-    case = Case(n=20000, allow_large=True)
-    assert case.memory_estimate() > 400e9  # 4e8 particles x 21 neighbours x 56 bytes
+
+
+def test_a_case_too_large_for_this_machine_is_refused_where_it_runs_not_where_it_is_planned():
+    """A config planned on a cluster's login node is not refused for that node's memory: the Case is
+    made, and the solver refuses it before building anything, with a failure record."""
+    from sphstudy.solver import RunFailure, solve
+
+    case = Case(n=20000)  # about 4e8 particles x 21 neighbours x 56 bytes: far over any node here
+    assert cost.memory_estimate(case) > 400e9 > cost.physical_memory()
+    with pytest.raises(RunFailure, match="allow_large") as refused:
+        solve(case)
+    assert refused.value.record.attrs["status"] == "refused"
+    assert cost.memory_refusal(case.replace(allow_large=True)) is None
 
 
 # -- configs ---------------------------------------------------------------------------------------

@@ -7,8 +7,8 @@ import xarray as xr
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sphstudy import Case, CaseError, batch, write_case
-from sphstudy.case import case_from_name
+from sphstudy import Case, CaseError, batch, cost, write_case
+from sphstudy.names import case_from_name
 from sphstudy.solver import solve
 
 cases = st.sampled_from([{}, {"jitter": 0.1}, {"jitter": 0.1, "seed": 7}]).flatmap(lambda jittered: st.builds(
@@ -94,16 +94,16 @@ def test_adding_a_case_changes_only_the_batch_it_lands_in(count):
 def test_batches_follow_the_estimated_work():
     cheap, costly = _study(100, n=21), _study(100, n=81)
     everything = [*cheap, *costly]
-    total = sum(map(batch.estimated_seconds, everything))
+    total = sum(map(cost.estimated_seconds, everything))
     plan = batch.plan(everything, target_seconds=total / 8)
     assert len(plan) == 8  # ceil(work / target) batches
-    work = [sum(map(batch.estimated_seconds, members)) for members in plan.values()]
+    work = [sum(map(cost.estimated_seconds, members)) for members in plan.values()]
     # Hashing spreads the costs: no batch is empty of work or carries twice the mean (with 200
     # cases whose costs differ 20-fold, 0.5 to 1.75 of the mean here).
     assert max(work) < 2.0 * total / 8 and min(work) > 0.4 * total / 8
     assert all({case.n for case in members} == {21, 81} for members in plan.values())
     # the model: a case at n = 161 costs tens of times one at n = 21 (measured: ~60)
-    ratio = batch.estimated_seconds(Case(n=161)) / batch.estimated_seconds(Case(n=21))
+    ratio = cost.estimated_seconds(Case(n=161)) / batch.estimated_seconds(Case(n=21))
     assert 25 < ratio < 80
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import scipy.sparse.linalg as spla
 
-from sphstudy.disk import GAP, circle_ghosts, disk_grid, disk_particles, shortley_weller_pairs
+from sphstudy.scenes.disk import GAP, circle_ghosts, disk_grid, disk_particles, shortley_weller_pairs
 from sphstudy.kernels import KERNELS
 from sphstudy.operator import assemble, assemble_full, fold, restrict, sph_pairs
 from sphstudy.particles import no_ghosts
@@ -39,7 +39,7 @@ def test_particle_counts(n):
     interior = lat.interior.size
     assert abs(interior - np.pi * (R - GAP * dx) ** 2 / dx**2) < 0.25 * perimeter_cells
     assert abs(interior - np.pi * R**2 / dx**2) < perimeter_cells
-    wall = np.flatnonzero(lat.on_edge)
+    wall = np.flatnonzero(lat.held)
     assert wall.size == round(perimeter_cells)
     np.testing.assert_allclose(radius(lat.x[wall], lat.y[wall]), R, rtol=1e-14)
     spacing = np.hypot(np.diff(lat.x[wall], append=lat.x[wall][0]),
@@ -57,7 +57,7 @@ def test_interior_is_every_site_beyond_the_gap(n):
     i, j = np.meshgrid(np.arange(n), np.arange(n))
     expected = np.flatnonzero((R - radius(i * dx, j * dx) > GAP * dx).ravel())
     np.testing.assert_array_equal(lat.site[lat.interior], expected)
-    inner, wall = lat.interior, np.flatnonzero(lat.on_edge)
+    inner, wall = lat.interior, np.flatnonzero(lat.held)
     assert (R - radius(lat.x[inner], lat.y[inner])).min() > GAP * dx
     closest = np.hypot(lat.x[inner][:, None] - lat.x[wall], lat.y[inner][:, None] - lat.y[wall]).min()
     assert closest > GAP * dx
@@ -65,7 +65,7 @@ def test_interior_is_every_site_beyond_the_gap(n):
 
 def test_sites_are_unique_and_match_positions():
     lat = disk_particles(R, 21)
-    inner, wall = lat.interior, np.flatnonzero(lat.on_edge)
+    inner, wall = lat.interior, np.flatnonzero(lat.held)
     assert np.unique(lat.site[inner]).size == inner.size and (lat.site[wall] == -1).all()
     j, i = np.divmod(lat.site[inner], lat.nx)
     np.testing.assert_array_equal(lat.x[inner], i * lat.dx)
@@ -77,8 +77,8 @@ def test_jitter_moves_interior_particles_only():
     (at most jitter dx per axis) and stays more than (GAP - sqrt(2) jitter) dx inside."""
     jitter, seed = 0.3, 7
     still, moved = disk_particles(R, 21), disk_particles(R, 21, jitter, seed)
-    wall, inner = still.on_edge, still.interior
-    np.testing.assert_array_equal(moved.on_edge, wall)
+    wall, inner = still.held, still.interior
+    np.testing.assert_array_equal(moved.held, wall)
     np.testing.assert_array_equal(moved.site, still.site)
     np.testing.assert_array_equal(moved.x[wall], still.x[wall])
     np.testing.assert_array_equal(moved.y[wall], still.y[wall])
@@ -105,7 +105,7 @@ def test_images_through_the_circle(jitter):
     reach, Tb = 2 * 1.28 * lat.dx, 4.0
     g = circle_ghosts(lat, R, reach, Tb)
     r = radius(lat.x, lat.y)
-    expected = np.flatnonzero(~lat.on_edge & (R - r < reach))
+    expected = np.flatnonzero(~lat.held & (R - r < reach))
     np.testing.assert_array_equal(np.sort(g.source), expected)
     assert 0 < g.count < lat.interior.size
     sx, sy = lat.x[g.source] - R, lat.y[g.source] - R
@@ -140,7 +140,7 @@ def test_fd_grid_is_every_site_strictly_inside(n):
     np.testing.assert_array_equal(grid.site, np.flatnonzero(depth > 1e-9 * dx))
     if n == 21:
         assert (np.abs(depth) <= 1e-9 * dx).sum() == 4 + 8
-    assert not grid.on_edge.any() and grid.interior.size == grid.site.size
+    assert not grid.held.any() and grid.interior.size == grid.site.size
     j, i = np.divmod(grid.site, n)
     np.testing.assert_array_equal(grid.x, i * dx)
     band = np.setdiff1d(grid.site, sph.site[sph.interior])
@@ -150,7 +150,7 @@ def test_fd_grid_is_every_site_strictly_inside(n):
 
 def sw_operator(n, Tb=0.0, wall_value=None, alpha=ALPHA):
     lat = disk_grid(R, n)
-    qi, pj, K, ghosts = shortley_weller_pairs(lat, R, alpha, Tb, wall_value)
+    qi, pj, K, ghosts = shortley_weller_pairs(lat, alpha, Tb, wall_value)
     return lat, ghosts, restrict(lat, *fold(lat, ghosts, qi, pj, K), Tb)
 
 
@@ -177,7 +177,7 @@ def test_whole_arms_are_the_five_point_weights():
     cut arms make the operator non-symmetric; every crossing lies on the circle within dx of its
     site along an axis."""
     lat = disk_grid(R, 21)
-    qi, pj, K, ghosts = shortley_weller_pairs(lat, R, ALPHA, 0.0)
+    qi, pj, K, ghosts = shortley_weller_pairs(lat, ALPHA, 0.0)
     real = pj < lat.x.size
     whole = np.bincount(qi[real], minlength=lat.x.size) == 4
     rows = np.isin(qi, np.flatnonzero(whole))
@@ -215,14 +215,14 @@ def test_harmonic_solution_converges_at_second_order():
 
 def test_shortley_weller_refuses_other_particle_sets():
     with pytest.raises(ValueError, match="wall particles"):
-        shortley_weller_pairs(disk_particles(R, 21), R, ALPHA, 0.0)
+        shortley_weller_pairs(disk_particles(R, 21), ALPHA, 0.0)
     grid = disk_grid(R, 21)
-    holed = replace(grid, **{k: np.delete(getattr(grid, k), 100) for k in ("x", "y", "on_edge", "site")})
+    holed = replace(grid, **{k: np.delete(getattr(grid, k), 100) for k in ("x", "y", "held", "site")})
     with pytest.raises(ValueError, match="lacks"):
-        shortley_weller_pairs(holed, R, ALPHA, 0.0)
+        shortley_weller_pairs(holed, ALPHA, 0.0)
     shifted = replace(grid, x=grid.x + 1e-3 * grid.dx)
     with pytest.raises(ValueError, match="jitter"):
-        shortley_weller_pairs(shifted, R, ALPHA, 0.0)
+        shortley_weller_pairs(shifted, ALPHA, 0.0)
 
 
 # --- SPH on the disk -------------------------------------------------------------------------

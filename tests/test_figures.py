@@ -9,7 +9,7 @@ import yaml
 from sphstudy import load_runs, load_table, write_case
 from sphstudy.configs import ConfigError, load_study
 from sphstudy.figures import FIGURES, figure_files
-from sphstudy.optimum import optimum_frame, with_optimum
+from sphstudy.grid_optimum import optimum_frame, with_optimum
 from sphstudy.plots import MEASURED, speed_frame, timing_frame
 from sphstudy.table import build_table, make_table, write_table
 

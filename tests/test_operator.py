@@ -7,7 +7,7 @@ from sphstudy.neighbours import pairs_within
 from sphstudy.operator import assemble, assemble_full
 from sphstudy.particles import dirichlet, wall_images, lattice, no_ghosts
 from sphstudy import spmv
-from sphstudy.lattice import lattice_factor
+from sphstudy.lattice_factor import lattice_factor
 
 KERNEL = KERNELS["cubic_spline"]
 

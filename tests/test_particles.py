@@ -12,7 +12,7 @@ REACH = 2.56
 
 def test_lattice_includes_edges():
     assert LAT.x.size == 25 and LAT.dx == 1.0 and LAT.volume == 1.0
-    assert LAT.on_edge.sum() == 16 and LAT.interior.size == 9
+    assert LAT.held.sum() == 16 and LAT.interior.size == 9
     assert set(np.unique(LAT.x)) == {0.0, 1.0, 2.0, 3.0, 4.0}
     assert LAT.x[LAT.interior].min() == 1.0 and LAT.y[LAT.interior].max() == 3.0
 

@@ -88,7 +88,7 @@ def test_implicit_integrators_have_no_stability_limit():
 def test_cost_model_counts_right_hand_sides_per_step():
     """Stepping RK4 costs four Euler steps: four right-hand sides each (the fixed costs cancel)."""
     def stepping(integrator):
-        one, two = (batch.estimated_seconds(Case(integrator=integrator, dt=0.01, t_end=t)) for t in (4.0, 8.0))
+        one, two = (cost.estimated_seconds(Case(integrator=integrator, dt=0.01, t_end=t)) for t in (4.0, 8.0))
         return two - one
 
     assert stepping("rk4") == pytest.approx(4 * stepping("euler"))

@@ -55,10 +55,10 @@ def test_a_scene_builds_only_what_its_walls_need():
     """The plate's FD holds its walls and needs no image; the convective plate holds no particle,
     and its FD images only the row next to each wall (the ghost-node rule's outer neighbour)."""
     plate = SCENES["plate"].fd(Case(method="fd", ghost=False, n=11))
-    assert plate[1].count == 0 and plate[0].on_edge.sum() == 40
+    assert plate[1].count == 0 and plate[0].held.sum() == 40
     case = Case(scene="convective_plate", method="fd", ghost=False, n=11)
     lat, ghosts, _ = SCENES["convective_plate"].fd(case)
-    assert not lat.on_edge.any() and lat.interior.size == 121
+    assert not lat.held.any() and lat.interior.size == 121
     assert ghosts.count == 4 * 11 and np.all(np.isin(np.round(ghosts.x, 12), [-1.0, 11.0])
                                              | np.isin(np.round(ghosts.y, 12), [-1.0, 11.0]))
 
@@ -114,8 +114,9 @@ def test_a_scene_checks_its_own_geometry(changes, parameter):
 
 
 def test_nothing_outside_a_scene_entry_names_it():
-    """A new scene is one entry in SCENES: no other module of the package quotes a scene's name,
-    nor reads a scene-specific parameter (they reach the code through the scene's methods)."""
+    """A new scene is one module under scenes/ and one entry in SCENES: no module outside scenes/
+    quotes a scene's name, nor reads a scene-specific parameter (they reach the code through the
+    scene's methods)."""
     others = [path for path in SOURCE.glob("*.py") if path.name != "scenes.py"]
     for path in others:
         text = path.read_text()

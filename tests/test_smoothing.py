@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from sphstudy import Case, CaseError, stability
-from sphstudy.case import case_from_name
+from sphstudy import Case, CaseError, cost, stability
+from sphstudy.names import case_from_name
 from sphstudy.kernels import KERNELS
 from sphstudy.operator import assemble, sph_method, sph_pairs
 from sphstudy.particles import dirichlet, lattice, no_ghosts, wall_images
@@ -155,8 +155,8 @@ def test_pairs_lie_within_their_mean_support():
 def test_stability_estimate_takes_the_smallest_h_and_the_neighbour_estimate_the_largest():
     small, large = Case(n=21, h_wall_ratio=0.8), Case(n=21, h_wall_ratio=1.5)
     assert small.h_range == (pytest.approx(0.8 * small.h), small.h)
-    assert large.neighbours_estimate == pytest.approx(math.pi * (2 * 1.5 * 1.28) ** 2)
-    assert small.neighbours_estimate == pytest.approx(math.pi * (2 * 1.28) ** 2)
+    assert cost.neighbours_estimate(large) == pytest.approx(math.pi * (2 * 1.5 * 1.28) ** 2)
+    assert cost.neighbours_estimate(small) == pytest.approx(math.pi * (2 * 1.28) ** 2)
     lat, _, op, _ = build(small)
     limits = stability.analyse(op, lat, small)
     assert limits["dt_limit_monaghan_cleary"] == pytest.approx(0.15 * (0.8 * small.h) ** 2 / small.alpha)

@@ -141,7 +141,7 @@ def test_jitter_is_seeded_bounded_and_keeps_edges():
     regular = lattice(10, 10, 21)
     assert np.array_equal(a.x, b.x) and not np.array_equal(a.x, c.x)
     shift = np.maximum(np.abs(a.x - regular.x), np.abs(a.y - regular.y))
-    assert shift[regular.on_edge].max() == 0 and 0.2 * a.dx < shift.max() <= 0.25 * a.dx
+    assert shift[regular.held].max() == 0 and 0.2 * a.dx < shift.max() <= 0.25 * a.dx
 
 
 def test_jittered_operator_is_symmetric_and_uses_the_general_path():

@@ -7,7 +7,7 @@ command, parameters or inputs: Snakemake reruns a batch only when one of its fil
 outdated, and regrouping a config leaves the cases that moved alone.
 
 Grouping (``plan``) follows the work and is stable: a study is cut into ceil(estimated work /
-target) batches (``estimated_seconds``), and each case picks its batch by a jump consistent hash of
+target) batches (``cost.estimated_seconds``), and each case picks its batch by a jump consistent hash of
 its name (Lamping & Veach 2014). Adding a case therefore changes only the batch it lands in, and
 when the study needs one batch more, only cases moving into the new batch change batch. Hashing
 mixes cheap and costly cases, so batches of many cases carry about equal work.
@@ -20,39 +20,13 @@ import sys
 import time
 from pathlib import Path
 
-from .case import CaseError, case_from_name
-from .registry import INTEGRATORS
+from .cost import estimated_seconds
+from .names import case_from_name, cli_args
+from .parameters import CaseError
 
 # Default estimated work per batch (s): several process start-ups' worth, so start-up stays a
 # small part of a batch, while a default study still has a batch for each of two cores.
 TARGET_SECONDS = 10.0
-# Cost model of one case in one warm process (s); coarse, only for grouping and cluster resources.
-_FIXED_SECONDS = 0.02  # per case: file write, series set-up
-_PER_PARTICLE_SECONDS = 2e-5  # build, eigenvalues, exact series, errors
-_PER_UPDATE_SECONDS = 2.5e-10  # one particle-neighbour product term of one right-hand side
-_ACCURATE_SEARCH_PER_PARTICLE = 3e-4  # dt = 'accurate': expm_multiply's reference and candidates
-# Steps assumed for a rule-chosen dt: a fraction of the output interval ('accurate'), or the
-# Euler-like limit dx^2 / (4 alpha) scaled by dt_fraction ('auto').
-_ACCURATE_STEPS_PER_OUTPUT_UNIT = 10
-
-
-def estimated_seconds(case):
-    """Rough wall time (s) of ``case`` in a warm process: fixed costs plus stepping, where a step
-    costs one product term per particle and neighbour for each right-hand side it evaluates."""
-    particles = case.particles
-    neighbours = case.neighbours_estimate
-    if case.dt_rule == "accurate":
-        dt = case.output_step_unit / _ACCURATE_STEPS_PER_OUTPUT_UNIT
-    elif case.dt_rule == "auto":
-        dt = case.dt_fraction * case.dx**2 / (4.0 * case.alpha)
-    else:
-        dt = case.dt
-    steps = case.t_end / dt
-    updates = steps * particles * (neighbours + 1.0) * INTEGRATORS[case.integrator].rhs_per_step
-    search = _ACCURATE_SEARCH_PER_PARTICLE * particles if case.dt_rule == "accurate" else 0.0
-    return _FIXED_SECONDS + _PER_PARTICLE_SECONDS * particles + _PER_UPDATE_SECONDS * updates + search
-
-
 def jump_hash(key, buckets):
     """Jump consistent hash (Lamping & Veach 2014): a bucket in [0, buckets) for the 64-bit ``key``;
     going from b to b + 1 buckets moves only the keys that land in the new bucket."""
@@ -92,7 +66,7 @@ def not_in_study(stem, study_name):
     """Raise the error that explains how to make the case file ``stem``.nc, which no batch of the
     study ``study_name`` makes: add it to a config, or run it alone with the command given."""
     try:
-        command = shlex.join(["sphstudy", "run", *case_from_name(stem).cli_args(),
+        command = shlex.join(["sphstudy", "run", *cli_args(case_from_name(stem)),
                               "-o", f"results/cases/{stem}.nc"])
     except CaseError as error:
         raise CaseError(f"results/cases/{stem}.nc: not a case of study {study_name!r}, and {error}") from None

@@ -14,8 +14,9 @@ import signal
 import sys
 from pathlib import Path
 
-from . import batch, optimise
-from .case import PARAMETERS, Case, CaseError, Choice, Flag, Times, cli_option
+from . import batch, refine_optimum
+from .case import PARAMETERS, Case, Times
+from .parameters import CaseError, Choice, Flag, cli_option
 from .figures import FIGURES, PAPER_FIGURES
 from .io import TEMP_MARK, CorruptFile, Terminated, catch_termination
 
@@ -221,7 +222,7 @@ def write_output(write, paths):
 
 def _table(args):
     from .configs import load_study
-    from .optimum import optimum_frame
+    from .grid_optimum import optimum_frame
     from .table import build_table, write_table
 
     config = load_study(args.config)
@@ -381,7 +382,7 @@ def parser():
     run.set_defaults(handler=_run)
     _add_study_commands(sub)
     batch.add_command(sub)
-    optimise.add_command(sub)
+    refine_optimum.add_command(sub)
     _add_file_commands(sub)
     return top
 

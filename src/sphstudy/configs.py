@@ -17,10 +17,10 @@ import jsonschema
 import numpy as np
 import yaml
 
-from .case import Case, CaseError, canonical
-from .figures import FIGURES, PAPER_FIGURES
+from .case import PARAMETERS, Case
+from .parameters import CaseError, canonical
+from .figures import FIGURES, PAPER_FIGURES, check_figures
 
-PARAMETERS = tuple(field.name for field in dataclasses.fields(Case))
 # Keys of an extra case that describe it for reports and are not passed to Case.
 NOTE_KEYS = ("expect", "note")
 
@@ -171,20 +171,6 @@ def fills_product(columns):
     return bool(columns) and math.prod(distinct) == count
 
 
-
-
-def check_figures(names, grid_axes, what):
-    """Raise ConfigError for the first figure of ``names`` that is unknown or needs grid axes
-    missing from ``grid_axes`` (those of ``what``: a study or a table)."""
-    for name in names:
-        if name not in FIGURES:
-            raise ConfigError(f"figures: unknown figure {name!r}; choose from {', '.join(FIGURES)}")
-        needs = FIGURES[name].needs
-        missing = [axis for axis in needs if axis not in grid_axes]
-        if missing:
-            raise ConfigError(f"figures: {name} needs a grid over {' and '.join(needs)}; "
-                              f"{what} has a grid over {', '.join(grid_axes) or 'nothing'} "
-                              f"(missing {', '.join(missing)})")
 
 
 def check_schema(config, schema):

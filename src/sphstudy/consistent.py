@@ -18,6 +18,8 @@ operator is not symmetric and some a_ij are negative (docs/consistent.md).
 """
 import numpy as np
 
+from .parameters import CaseError
+
 # A moment matrix whose reciprocal condition number is below this has neighbours too few or too
 # nearly on one conic through the particle to fix five derivatives (h/dx <= 1/sqrt(2) on a lattice).
 _SMALLEST_RCOND = 1e-10
@@ -55,8 +57,6 @@ def pair_weights(qi, rx, ry, r, kernel, h, volume, alpha):
     M = moment_matrices(qi, P, weight, count)
     eigenvalues = np.linalg.eigvalsh(M)
     if count and (eigenvalues[:, 0] <= _SMALLEST_RCOND * eigenvalues[:, -1]).any():
-        from .case import CaseError  # here: case imports the operator, which imports this module
-
         raise CaseError("<<h_over_dx>> too small for <<laplacian=consistent>>: some particle has too "
                         "few neighbours to fix a quadratic (on a lattice it needs h/dx > 0.71)")
     beta = np.linalg.solve(M, np.broadcast_to([0.0, 0.0, 1.0, 0.0, 1.0], (count, 5))[..., None])[..., 0]

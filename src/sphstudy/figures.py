@@ -1,5 +1,5 @@
 """The gathered figures, one registered ``Figure`` each: the grid axes it needs of the table, the
-files it writes, and how it is drawn.
+files it writes, and what its drawing reads besides the table (``sphstudy.plots`` draws it).
 
 A config's ``figures`` are checked against this registry when it is read (``configs.load_study``),
 before any case runs; params/schema.yaml lists the same names (a test checks), and each figure's
@@ -7,34 +7,28 @@ report caption is ``report/<name>.rst``. This module imports nothing heavy: the 
 with it, and matplotlib is loaded only when a figure is drawn.
 """
 from dataclasses import dataclass
-from importlib import import_module
 
-from .case import canonical
+from .parameters import CaseError, canonical
 
 
 @dataclass(frozen=True)
 class Figure:
     """A gathered figure: its ``name``, the grid axes its table must have (``needs``), the
-    files it writes (``files``; ``{t}``: one file per output time, in canonical form), and whether
-    it draws the refined optimum (``refined``: the ``sphstudy optimise`` CSV, where the study has
-    one). Drawn by the function of the same name in sphstudy.plots."""
+    files it writes (``files``; ``{t}``: one file per output time, in canonical form), whether
+    it reads the case files (``reads_cases``) and whether it draws the refined optimum
+    (``refined``: the ``sphstudy optimise`` CSV, where the study has one)."""
 
     name: str
     needs: tuple
     files: tuple
+    reads_cases: bool = False
     refined: bool = False
-
-    def draw(self, table, paths, cases_dir, refined=None):
-        """Write this figure's ``paths`` (its files, in order) from ``table``, the case files in
-        ``cases_dir`` and, for a figure that draws it, the refined optimum's CSV ``refined``."""
-        draw = getattr(import_module(".plots", __package__), self.name)
-        draw(table, paths, cases_dir, refined) if self.refined else draw(table, paths, cases_dir)
 
 
 # The registry, in the order a config's default takes them (params/schema.yaml lists the same names).
 FIGURES = {figure.name: figure for figure in (
     Figure("fig3_error_vs_h", ("h_over_dx",), ("fig3_error_vs_h.png",), refined=True),
-    Figure("contours", ("h_over_dx", "ghost"), ("contours_t{t}.png",)),
+    Figure("contours", ("h_over_dx", "ghost"), ("contours_t{t}.png",), reads_cases=True),
     Figure("timing", ("h_over_dx", "ghost"), ("timing.csv", "timing.png")),
     Figure("speed_vs_error", (), ("speed_vs_error.csv", "speed_vs_error.png")),
     Figure("stability_map", (), ("stability_map.png",)),
@@ -43,6 +37,20 @@ FIGURES = {figure.name: figure for figure in (
 )}
 # What a config makes unless it says otherwise: the paper's figures (a grid over h_over_dx, ghost).
 PAPER_FIGURES = tuple(FIGURES)[:4]
+
+
+def check_figures(names, grid_axes, what):
+    """Raise ConfigError for the first figure of ``names`` that is unknown or needs grid axes
+    missing from ``grid_axes`` (those of ``what``: a study or a table)."""
+    for name in names:
+        if name not in FIGURES:
+            raise CaseError(f"figures: unknown figure {name!r}; choose from {', '.join(FIGURES)}")
+        needs = FIGURES[name].needs
+        missing = [axis for axis in needs if axis not in grid_axes]
+        if missing:
+            raise CaseError(f"figures: {name} needs a grid over {' and '.join(needs)}; "
+                              f"{what} has a grid over {', '.join(grid_axes) or 'nothing'} "
+                              f"(missing {', '.join(missing)})")
 
 
 def figure_files(names, times):

@@ -6,7 +6,7 @@ function added to ``LAPLACIANS``; they are vectorised numpy (the operator is ass
 from . import consistent
 
 
-def brookshaw(rx, ry, r, dwdr, volume, alpha):
+def brookshaw(r, dwdr, volume, alpha):
     """Pair weights K_ij of Brookshaw's Laplacian (the paper's eq. 10), s^-1.
 
     f_i = sum_j K_ij (T_i - T_j), K_ij = 2 alpha V_j (r_ij . grad_i W_ij) / r_ij^2
@@ -17,7 +17,7 @@ def brookshaw(rx, ry, r, dwdr, volume, alpha):
 
 def brookshaw_pairs(qi, rx, ry, r, kernel, h, volume, alpha):
     """``brookshaw`` on the pairs of ``sph_pairs``: each pair's weight depends on that pair alone."""
-    return brookshaw(rx, ry, r, kernel.dwdr(r, h), volume, alpha)
+    return brookshaw(r, kernel.dwdr(r, h), volume, alpha)
 
 
 LAPLACIANS = {"brookshaw": brookshaw_pairs, "consistent": consistent.pair_weights}

@@ -1,6 +1,6 @@
 """The SPH heat-conduction operator, assembled once per case as a sparse matrix.
 
-For the interior particles, dT/dt = f(T) = A @ T_interior + b (SPEC "Laplacian"), where the edge
+For the interior particles, dT/dt = f(T) = A @ T_interior + b (docs/method.md, "The Laplacian"), where the edge
 particles (held at the wall temperature) and the ghosts (linear in the real temperatures) are
 folded into A and b. Units: A in s^-1, b in degree_Celsius s^-1.
 """
@@ -93,7 +93,7 @@ def assemble_full(lat, ghosts, kernel, laplacian, h, alpha):
 
 def restrict(lat, M, c, neighbours, edge_temperature):
     """The operator on the interior unknowns, with the edge particles at ``edge_temperature``."""
-    edge = np.flatnonzero(lat.on_edge)
+    edge = np.flatnonzero(lat.held)
     A = M[:, lat.interior].tocsr()
     b = M[:, edge] @ np.full(edge.size, float(edge_temperature)) + c
     A.sort_indices()

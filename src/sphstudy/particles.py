@@ -13,7 +13,7 @@ import numpy as np
 @dataclass(frozen=True)
 class Lattice:
     """Real particles: positions (cm), volume dx^2 each, which of them are held at the wall
-    temperature (``on_edge``), and the grid site of each (flat index into the (ny, nx) output grid
+    temperature (``held``), and the grid site of each (flat index into the (ny, nx) output grid
     of spacing dx on [0, L] x [0, H]; -1 for a particle off the grid, such as a disk's wall particles)."""
 
     x: np.ndarray  # (N,) cm
@@ -23,7 +23,7 @@ class Lattice:
     dx: float  # cm
     L: float  # cm
     H: float  # cm
-    on_edge: np.ndarray  # (N,) bool: held at the wall temperature
+    held: np.ndarray  # (N,) bool: held at the wall temperature
     site: np.ndarray  # (N,) int64: flat grid index, or -1
 
     @property
@@ -34,7 +34,7 @@ class Lattice:
     @property
     def interior(self):
         """Indices of the particles that evolve."""
-        return np.flatnonzero(~self.on_edge)
+        return np.flatnonzero(~self.held)
 
 
 def lattice(L, H, n, jitter=0.0, seed=0):
@@ -48,13 +48,13 @@ def lattice(L, H, n, jitter=0.0, seed=0):
     ny = int(round(H / dx)) + 1
     i, j = np.meshgrid(np.arange(n), np.arange(ny))
     i, j = i.ravel(), j.ravel()
-    on_edge = (i == 0) | (i == n - 1) | (j == 0) | (j == ny - 1)
+    held = (i == 0) | (i == n - 1) | (j == 0) | (j == ny - 1)
     x, y = i * dx, j * dx
     if jitter > 0:
-        shift = np.random.default_rng(seed).uniform(-jitter, jitter, size=(2, int((~on_edge).sum())))
-        x[~on_edge] += shift[0] * dx
-        y[~on_edge] += shift[1] * dx
-    return Lattice(x=x, y=y, nx=n, ny=ny, dx=dx, L=L, H=H, on_edge=on_edge, site=np.arange(x.size))
+        shift = np.random.default_rng(seed).uniform(-jitter, jitter, size=(2, int((~held).sum())))
+        x[~held] += shift[0] * dx
+        y[~held] += shift[1] * dx
+    return Lattice(x=x, y=y, nx=n, ny=ny, dx=dx, L=L, H=H, held=held, site=np.arange(x.size))
 
 
 @dataclass(frozen=True)
@@ -107,7 +107,7 @@ def convective(k, hc, T_inf):
 
 def wall_images(lat, reach, walls, five_point=False):
     """Ghosts across the walls x = 0, x = L, y = 0, y = H (``walls``: their four ``Wall`` rules, in
-    that order): the image of every particle within ``reach`` of a wall (SPEC "Ghost particles"),
+    that order): the image of every particle within ``reach`` of a wall (docs/method.md, "Ghost (virtual) particles"),
     and across two adjacent walls the corner image, the x-wall's rule applied to the y-wall's image.
     A particle on a wall is never imaged across that wall. ``five_point``: only the images the
     five-point stencil reaches, none across a held wall (its particles do not evolve) and no corner."""

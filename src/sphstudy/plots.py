@@ -15,12 +15,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from . import lattice  # noqa: E402
-from .case import Case, case_from_name  # noqa: E402
-from .configs import check_figures  # noqa: E402
-from .figures import FIGURES, figure_files  # noqa: E402
+from . import lattice_factor as factor  # noqa: E402
+from .case import Case  # noqa: E402
+from .names import case_from_name  # noqa: E402
+from .figures import FIGURES, check_figures, figure_files  # noqa: E402
 from .io import read_case  # noqa: E402
-from .optimise import XTOL  # noqa: E402
 from .table import (ACCURATE_BELOW, HAS_OUTPUT, OUTCOME_COLUMNS, OVERSHOOT_ABOVE, TIMINGS,  # noqa: E402
                     case_axes, final_rows, grid_axes, outcome)
 
@@ -61,7 +60,7 @@ def make_figures(table, names, cases_dir, folder, refined=None):
     written = []
     for name, files in figure_files(names, table.time.values).items():
         paths = [folder / file for file in files]
-        FIGURES[name].draw(table, paths, cases_dir, refined)
+        draw(FIGURES[name], table, paths, cases_dir, refined)
         written += paths
     return written
 
@@ -90,7 +89,7 @@ def _save(fig, path):
     plt.close(fig)
 
 
-def fig3_error_vs_h(table, paths, cases_dir=None, refined=None):
+def fig3_error_vs_h(table, paths, refined=None):
     """The paper's Fig. 3: centre error at the final time against h/dx, one panel per ghost setting
     (one panel if ghost is not swept) on one error axis, one line per resolution (and per value of
     any other axis), the grid optimum ringed, the zero crossings as open diamonds on zero (with
@@ -145,7 +144,7 @@ def fig3_error_vs_h(table, paths, cases_dir=None, refined=None):
                "zero crossing (interpolated)"]
     if crossings_found is not None:
         handles.append(plt.Line2D([], [], ls="none", marker="o", ms=3, color="0.3"))
-        labels.append(f"zero crossing (root finding on real runs, to {XTOL:g} in h/dx)")
+        labels.append(f"zero crossing (root finding on real runs, to {crossings_found.xtol.max():g} in h/dx)")
     fig.legend(handles, labels, loc="outside lower center", ncols=3, fontsize=8)
     fixed = [f"{name} = {table.attrs[name]}" for name in ("scene", "kernel", "laplacian", "integrator", "dt")
              if name in table.attrs]
@@ -161,17 +160,17 @@ def _refined_crossings(path):
     return frame[frame.kind == "zero crossing"]
 
 
-def lattice_factor(table, paths, cases_dir=None):
+def lattice_factor(table, paths):
     """Why the optimum sits where it does: the centre error at the final time against h/dx, with
     ghosts (one line per resolution), beside the error the lattice factor alone causes, the exact
-    plate at diffusivity S(h/dx) alpha against the exact plate (``sphstudy.lattice``), and S - 1 on
+    plate at diffusivity S(h/dx) alpha against the exact plate (``sphstudy.lattice_factor``), and S - 1 on
     a second axis; the lattice factor's zero crossings as dotted lines."""
     t = float(table.time[-1])
     with_ghosts = table.sel(ghost=True) if "ghost" in table.dims else table
     template = case_from_name(str(np.ravel(with_ghosts.case.values)[0]))
     h = np.linspace(float(table.h_over_dx.min()), float(table.h_over_dx.max()), 241)
-    S = np.array([lattice.lattice_factor(value, template.kernel) for value in h])
-    caused = [lattice.lattice_factor_error(template.replace(h_over_dx=value), t) for value in h]
+    S = np.array([factor.lattice_factor(value, template.kernel) for value in h])
+    caused = [factor.lattice_factor_error(template.replace(h_over_dx=value), t) for value in h]
     fig, ax = plt.subplots(figsize=(8.5, 5.0), layout="constrained")
     for k, where in enumerate(_lines(table)):
         curve = with_ghosts.centre_error.sel(**where).isel(time=-1)
@@ -199,7 +198,7 @@ def lattice_factor(table, paths, cases_dir=None):
     _save(fig, paths[0])
 
 
-def error_vs_time(table, paths, cases_dir=None):
+def error_vs_time(table, paths):
     """Centre error (signed) and max |error| against time for every case of the table, one line per
     case labelled by its swept parameters: does accuracy fall off after the paper's t = 8 s?"""
     axes_names = case_axes(table)
@@ -308,7 +307,7 @@ def timing_frame(table):
     return pd.DataFrame(rows + quoted)
 
 
-def timing(table, paths, cases_dir=None):
+def timing(table, paths):
     """``timing_frame`` to its CSV (paths[0]), and its build, solve and whole-case times drawn
     (paths[1]): one panel per resolution (log scale), with the whole-run times quoted from other
     machines beside n = 41."""
@@ -360,7 +359,7 @@ def speed_frame(table):
     return frame.assign(pareto=(frame.solve_seconds < fastest_so_far).to_numpy()).reset_index(drop=True)
 
 
-def speed_vs_error(table, paths, cases_dir=None):
+def speed_vs_error(table, paths):
     """``speed_frame`` to its CSV (paths[0]), and drawn (paths[1]): solve time against max |error|
     at each case's t_end for every completed case, one colour per combination of the swept text and
     true/false parameters (ghost, method, integrator, ...), one marker per resolution n, each SPH
@@ -399,7 +398,7 @@ def speed_vs_error(table, paths, cases_dir=None):
     _save(fig, paths[1])
 
 
-def stability_map(table, paths, cases_dir=None):
+def stability_map(table, paths):
     """Outcome of every case against dt / its exact stability limit (dt / Euler's limit for the
     implicit schemes, which have none), one row per case, grouped by integrator and in order of
     that ratio, each labelled by the swept parameters where it differs from most cases: the
@@ -450,3 +449,17 @@ def _distinguishing(frame, axes):
     common = {axis: frame[axis].astype(str).mode().iloc[0] for axis in axes}
     return [", ".join(f"{axis} = {value}" for axis in axes if (value := str(getattr(row, axis)))
                       != common[axis]) or "-" for row in frame.itertuples()]
+
+
+# The drawing function of each registered figure (sphstudy.figures).
+DRAW = {"fig3_error_vs_h": fig3_error_vs_h, "contours": contours, "timing": timing,
+        "speed_vs_error": speed_vs_error, "stability_map": stability_map,
+        "lattice_factor": lattice_factor, "error_vs_time": error_vs_time}
+
+
+def draw(figure, table, paths, cases_dir, refined=None):
+    """Write ``figure``'s ``paths`` (its files, in order) from ``table``, and the case files in
+    ``cases_dir`` or the refined optimum's CSV ``refined`` for a figure that reads them."""
+    extra = {**({"cases_dir": cases_dir} if figure.reads_cases else {}),
+             **({"refined": refined} if figure.refined else {})}
+    DRAW[figure.name](table, paths, **extra)

@@ -11,9 +11,10 @@ import time
 
 import numpy as np
 
-from . import __version__, neighbours, stability
+from . import __version__, cost, neighbours, stability
 from .accuracy import accurate_dt
 from .case import UNITS
+from .parameters import CaseError
 from .integrators import integrate, warm_up
 from .io import CaseData
 from .operator import METHODS
@@ -21,6 +22,7 @@ from .progress import Progress
 from .provenance import git_commit, run_metadata, software_versions
 from .registry import implicit_integrators
 from .scenes import SCENES
+from .timestep import dt_from_limit
 
 # A step leaving [min(Ti, Tb), max(Ti, Tb)] by more than this fraction of |Ti - Tb| violates the
 # maximum principle beyond round-off (stable runs leave the band by a few machine epsilons).
@@ -75,6 +77,11 @@ def solve(case, progress=None):
     """
     case_start = time.perf_counter()
     progress = Progress() if progress is None else progress
+    too_large = cost.memory_refusal(case)
+    if too_large is not None:
+        reason = f"refused: {CaseError(too_large)}"
+        raise RunFailure(reason, failure_record({"title": f"sphstudy case {case.name()}",
+                                                 **case_attributes(case), **provenance()}, "refused", reason))
     scene = SCENES[case.scene]
     lat, ghosts, op, build_seconds = build(case)
     limits = stability.analyse(op, lat, case)
@@ -102,10 +109,7 @@ def solve(case, progress=None):
         **dict(zip(("band_low", "band_high"), scene.band(case))),
         **limits,
         "build_seconds": build_seconds,
-        "sphstudy_version": __version__,
-        "sphstudy_commit": git_commit(),
-        **software_versions(),
-        **run_metadata(),
+        **provenance(),
     }
     if growing:
         reason = (f"refused: the operator has a mode that does not decay (largest real part of its "
@@ -156,10 +160,16 @@ def solve(case, progress=None):
     return data
 
 
+def provenance():
+    """The versions, commit and run metadata every case file carries."""
+    return {"sphstudy_version": __version__, "sphstudy_commit": git_commit(), **software_versions(),
+            **run_metadata()}
+
+
 def _apply_dt_rule(case, scene, lat, op, u0, limits):
     """(the case with dt resolved, or None if its rule finds none; attributes recording the choice)."""
     if case.dt_rule == "auto":
-        return case.with_dt_from_limit(limits["dt_limit"]), {}
+        return dt_from_limit(case, limits["dt_limit"]), {}
     if case.dt_rule == "accurate":
         inner = lat.interior
         exact = np.array([scene.exact(case, lat.x[inner], lat.y[inner], t) for t in case.times])

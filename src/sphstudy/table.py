@@ -3,7 +3,7 @@ gathered into one xarray Dataset with a dimension per swept parameter, and time;
 case's final time, and each case's outcome.
 
 Data flow: config (sphstudy.configs) -> case files (the Snakefile) -> runs -> table -> optimum
-(sphstudy.optimum) -> figures (sphstudy.plots).
+(sphstudy.grid_optimum) -> figures (sphstudy.plots).
 """
 import math
 from contextlib import ExitStack
@@ -13,12 +13,13 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from .case import UNITS, Case, CaseError, canonical
+from .case import UNITS, Case
+from .parameters import CaseError, canonical
 from .configs import NOTE_KEYS, PARAMETERS, fills_product
 from .io import CorruptFile, atomic_path, seal, verify
-from .optimum import OPTIMUM_VARIABLES, optimum_frame, with_optimum
+from .grid_optimum import OPTIMUM_VARIABLES, optimum_frame, with_optimum
 
-# Per-time errors of every case file (SPEC "Errors"), percent of Ti.
+# Per-time errors of every case file (docs/method.md, "Errors"), percent of Ti.
 ERRORS = ("centre_error", "max_abs_error", "rms_error")
 # Per-time flag of a table: true where the case has that output time (the table's times are the
 # union of its cases').

@@ -1,4 +1,15 @@
-"""The disk: particles, curved-wall ghosts and the Shortley-Weller finite-difference reference.
+"""The disk: a disk of radius R at Ti, its circle held at Tb; a curved wall, which the lattice meets
+at arbitrary points.
+
+It verifies the solver off the lattice's own geometry: wall particles on a circle, images through
+it, and the Shortley-Weller grid reference; its exact solution is a Fourier-Bessel series.
+
+(T - Tb) / (Ti - Tb) = sum_n 2 / (lambda_n J1(lambda_n)) J0(lambda_n r / R) exp(-lambda_n^2 alpha t / R^2),
+lambda_n the zeros of J0. Term count: lambda_n > (n - 1/4) pi and |2 / (lambda_n J1(lambda_n))|
+falls with n, so the first omitted term is below TAIL times the first once
+exp(-(lambda_n^2 - lambda_1^2) a t) < TAIL.
+
+The particles, the curved-wall ghosts and the Shortley-Weller finite-difference reference:
 
 A disk of radius R centred at (R, R) inside the bounding box [0, 2R]^2, its wall (the circle) held
 at Tb. The output grid is the (n, n) grid of spacing dx = 2R / (n - 1) on the box; every particle
@@ -18,8 +29,16 @@ Two particle sets, because the methods need different things (docs/method.md, "T
   particles; the circle enters through the Shortley-Weller arms (``shortley_weller_pairs``).
 """
 import numpy as np
+from scipy.special import j0, j1
 
-from .particles import Ghosts, Lattice
+from .. import analytic
+from ..kernels import KERNELS
+from ..parameters import CaseError
+from ..particles import Ghosts, Lattice
+from .base import Scene
+
+# The first zero of J0: the slowest mode's wave number times R.
+FIRST_ZERO = 2.404825557695773
 
 # SPH drops the grid sites within GAP dx of the circle. With GAP = 1/2 an interior particle is at
 # least dx/2 from every wall particle (never almost on top of one), and the cells of the two sets
@@ -44,9 +63,9 @@ def disk_particles(R, n, jitter=0.0, seed=0):
     """SPH particles of the disk: interior grid sites and M wall particles on the circle.
 
     Interior particles: the grid sites (i dx, j dx), dx = 2R / (n - 1), farther than GAP dx = dx/2
-    inside the circle (R - r > dx/2; why 1/2: the comment on GAP); on_edge False, site j * n + i,
+    inside the circle (R - r > dx/2; why 1/2: the comment on GAP); held False, site j * n + i,
     row-major with x fastest. Wall particles, after them: M = round(2 pi R / dx) at angles
-    2 pi k / M on the circle, on_edge True (held at Tb), site -1 (off the grid).
+    2 pi k / M on the circle, held True (held at Tb), site -1 (off the grid).
 
     With jitter > 0 every interior particle moves by independent uniform shifts in
     [-jitter dx, jitter dx] along x and y, drawn as ``particles.lattice`` draws them
@@ -76,7 +95,7 @@ def disk_particles(R, n, jitter=0.0, seed=0):
     return Lattice(
         x=np.concatenate([x, R + R * np.cos(angle)]), y=np.concatenate([y, R + R * np.sin(angle)]),
         nx=n, ny=n, dx=dx, L=2.0 * R, H=2.0 * R,
-        on_edge=np.concatenate([np.zeros(sites.size, bool), np.ones(M, bool)]),
+        held=np.concatenate([np.zeros(sites.size, bool), np.ones(M, bool)]),
         site=np.concatenate([sites, np.full(M, -1, np.int64)]),
     )
 
@@ -104,7 +123,7 @@ def circle_ghosts(lat, R, reach, Tb):
                          "near-wall rule, and a particle at the centre has no ray to mirror along")
     u, v = lat.x - R, lat.y - R
     r = np.hypot(u, v)
-    imaged = np.flatnonzero(~lat.on_edge & (R - r < reach))
+    imaged = np.flatnonzero(~lat.held & (R - r < reach))
     stretch = (2.0 * R - r[imaged]) / r[imaged]
     return Ghosts(
         x=R + u[imaged] * stretch, y=R + v[imaged] * stretch, source=imaged,
@@ -124,17 +143,17 @@ def disk_grid(R, n):
     stencil needs (the crossing would then not be the nearest point beyond a site), and its wall
     particles are not where the stencil's arms meet the circle. So FD evolves a superset of SPH's
     interior sites, the same grid indices (``site``): the errors compare on SPH's sites, and FD also
-    fills the band within dx/2 of the circle. Fields: nx = ny = n, dx, L = H = 2R, on_edge all
+    fills the band within dx/2 of the circle. Fields: nx = ny = n, dx, L = H = 2R, held all
     False (the wall enters through ``shortley_weller_pairs``' ghosts), volume dx^2.
     """
     i, j, a, b, m, dx = _grid(R, n)
     sites = np.flatnonzero(a * a + b * b < m * m)
     return Lattice(x=i[sites] * dx, y=j[sites] * dx, nx=n, ny=n, dx=dx, L=2.0 * R, H=2.0 * R,
-                   on_edge=np.zeros(sites.size, bool), site=sites)
+                   held=np.zeros(sites.size, bool), site=sites)
 
 
-def shortley_weller_pairs(lat, R, alpha, Tb, wall_value=None):
-    """Shortley-Weller five-point pairs on ``disk_grid(R, n)``: (qi, pj, K, ghosts) for ``operator.fold``.
+def shortley_weller_pairs(lat, alpha, Tb, wall_value=None):
+    """Shortley-Weller five-point pairs on ``disk_grid(R, n)`` (the circle is where its sites end): (qi, pj, K, ghosts) for ``operator.fold``.
 
     Along x at site P, with the east arm ending at the neighbour site (theta_e = 1) or, when that
     site is not inside, at the circle theta_e dx away (0 < theta_e <= 1), and the west arm alike:
@@ -158,7 +177,7 @@ def shortley_weller_pairs(lat, R, alpha, Tb, wall_value=None):
     """
     n, dx = lat.nx, lat.dx
     m = n - 1
-    if lat.on_edge.any() or (lat.site < 0).any():
+    if lat.held.any() or (lat.site < 0).any():
         raise ValueError("Shortley-Weller runs on grid sites only (disk_grid), without wall particles")
     j, i = np.divmod(lat.site, n)
     if not (np.allclose(lat.x, i * dx, rtol=0, atol=1e-12 * dx * n)
@@ -207,3 +226,113 @@ def shortley_weller_pairs(lat, R, alpha, Tb, wall_value=None):
         wall_value(gx, gy), dtype=float) * np.ones(gx.size)
     ghosts = Ghosts(x=gx, y=gy, source=source, sign=np.zeros(gx.size), offset=offset)
     return qi[order], pj[order], K[order], ghosts
+
+
+def bessel_j0_zeros(count):
+    """The first ``count`` zeros of J0, to round-off: McMahon's expansion, then Newton's method.
+
+    Vectorised, so millions of zeros cost a fraction of a second (scipy's jn_zeros is slower there).
+    """
+    b = np.pi * (np.arange(1, int(count) + 1) - 0.25)
+    z = b + 1.0 / (8 * b) - 124.0 / (3 * (8 * b) ** 3) + 120928.0 / (15 * (8 * b) ** 5)
+    eps = np.finfo(float).eps
+    for _ in range(20):
+        step = j0(z) / j1(z)  # J0' = -J1
+        z = z + step
+        if np.all(np.abs(step) <= 4.0 * eps * z):
+            return z
+    raise RuntimeError("bessel_j0_zeros did not converge")  # pragma: no cover
+
+
+def disk_terms_needed(radius, alpha, t):
+    """Number of terms n = 1, 2, ... whose first omitted term is below round-off of the first."""
+    m = 0.25 + np.sqrt(-np.log(analytic.TAIL) * radius**2 / (alpha * t) + FIRST_ZERO**2) / np.pi
+    return analytic.counted_terms(int(np.floor(m)), t, f"R = {radius!r} cm, alpha = {alpha!r} cm2 s-1",
+                                  disk_shortest_time(radius, alpha))
+
+
+def disk_shortest_time(R, alpha):
+    """The smallest t (s) at which ``disk_terms_needed`` sums the series within MAX_TERMS terms."""
+    lam = np.pi * (analytic.MAX_TERMS - 1.25)
+    return -np.log(analytic.TAIL) * R**2 / (alpha * (lam**2 - FIRST_ZERO**2))
+
+
+def _mode(lam, s):
+    """The Fourier-Bessel modes J0(lambda_n r / R) at s = r / R, shape (lam.size, *s.shape)."""
+    return j0(np.multiply.outer(lam, s))
+
+
+def disk_temperature(x, y, t, cx, cy, R, alpha, Ti, Tb):
+    """Exact T (degree_Celsius) of the disk of centre (cx, cy) and radius R (cm) at the points (x, y).
+
+    Points with r <= R are summed (r = R gives Tb to round-off); points outside the disk get Tb.
+    At t = 0 the initial value is returned: Ti for r < R, Tb for r >= R.
+    """
+    r = np.hypot(np.asarray(x, dtype=float) - cx, np.asarray(y, dtype=float) - cy)
+    analytic.check_time(t)
+    if t == 0:
+        return np.where(r < R, float(Ti), float(Tb))
+    lam = bessel_j0_zeros(disk_terms_needed(R, alpha, t))
+    s = np.minimum(r / R, 1.0).ravel()
+    result = analytic.modal_sum(lam, lambda lc: 2.0 / (lc * j1(lc)) * np.exp(-lc**2 * alpha * t / R**2),
+                                lambda lc: _mode(lc, s), s.shape).reshape(r.shape)
+    return np.where(r > R, float(Tb), Tb + (Ti - Tb) * result)
+
+
+class Disk(Scene):
+    """A disk of radius R centred at (R, R), at Ti inside, its circle held at Tb. SPH: the lattice
+    sites beyond GAP dx of the circle and wall particles on it (``disk_particles``), ghosts
+    mirrored through the circle; the grid reference: five-point FD with the Shortley-Weller rule
+    at the circle (``shortley_weller_pairs``)."""
+
+    name = "disk"
+    uses = ("R", "Tb")
+
+    def extent(self, case):
+        return 2.0 * case.R, 2.0 * case.R
+
+    def particle_estimate(self, case):
+        across = case.R / case.dx
+        return int(np.pi * across**2 + 2.0 * np.pi * across) + 1
+
+    def check(self, case):
+        if case.jitter >= GAP / np.sqrt(2.0):
+            raise CaseError(f"<<jitter>> = {case.jitter!r}: on the disk must be below "
+                            f"{GAP / np.sqrt(2.0):.4f}, so that no shifted particle reaches the "
+                            f"circle (the lattice sites nearest it are {GAP:g} dx away)")
+        reach = KERNELS[case.kernel].support(case.h_range[1])
+        if case.method == "sph" and case.ghost and reach > case.R:
+            raise CaseError(f"<<h_over_dx>> = {case.h_over_dx!r}: the kernel's support {reach:.4g} cm "
+                            f"exceeds the disk radius R = {case.R!r} cm, and the images through the "
+                            "circle are a near-wall rule; use a smaller h/dx or a larger n")
+
+    def particles(self, case):
+        return disk_particles(case.R, case.n, case.jitter, case.seed)
+
+    def ghosts(self, case, lat, reach):
+        return circle_ghosts(lat, case.R, reach, case.Tb)
+
+    def fd(self, case):
+        lat = disk_grid(case.R, case.n)
+        qi, pj, K, ghosts = shortley_weller_pairs(lat, case.alpha, case.Tb)
+        return lat, ghosts, (qi, pj, K)
+
+    def held_temperature(self, case):
+        return case.Tb
+
+    def exact(self, case, x, y, t):
+        return disk_temperature(x, y, t, case.R, case.R, case.R, case.alpha, case.Ti, case.Tb)
+
+    def slowest_rate(self, case):
+        """The series' first term's decay rate (s^-1)."""
+        return -case.alpha * (FIRST_ZERO / case.R) ** 2
+
+    def envelope(self, case, x, y):
+        """The series' first term: the continuum's slowest mode at the points."""
+        return _mode(FIRST_ZERO, np.hypot(x - case.R, y - case.R) / case.R)
+
+    def shortest_time(self, case):
+        return disk_shortest_time(case.R, case.alpha)
+
+    def wall_distance(self, case, x, y):
+        return case.R - np.hypot(x - case.R, y - case.R)

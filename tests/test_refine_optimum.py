@@ -6,8 +6,8 @@ import pytest
 import xarray as xr
 
 from sphstudy import Case
-from sphstudy.lattice import lattice_factor, lattice_factor_error
-from sphstudy.optimise import XTOL, brackets, final_errors, optimise
+from sphstudy.lattice_factor import lattice_factor, lattice_factor_error
+from sphstudy.refine_optimum import XTOL, brackets, final_errors, optimise
 
 GRID = [0.9, 1.0, 1.1, 1.2, 1.25, 1.3, 1.4, 1.5, 1.6]
 

@@ -17,12 +17,12 @@ import sys
 
 import numpy as np
 
-from .case import case_from_name
+from .names import case_from_name
 
 # h/dx tolerance of the root finder and the minimiser.
 XTOL = 1e-4
 COLUMNS = ["kind", "h_over_dx", "centre_error", "max_abs_error", "bracket_low", "bracket_high",
-           "runs", "time"]
+           "runs", "time", "xtol"]
 
 
 def final_errors(case):
@@ -112,7 +112,7 @@ def _run(task, xtol):
     where, template, (kind, low, high) = task
     search = zero_crossing if kind == "crossing" else max_error_minimum
     return {**{k: (v.item() if isinstance(v, np.generic) else v) for k, v in where.items()},
-            **search(template, float(low), float(high), xtol), "time": template.t_end}
+            **search(template, float(low), float(high), xtol), "time": template.t_end, "xtol": xtol}
 
 
 def optimise(table, xtol=XTOL, jobs=1):

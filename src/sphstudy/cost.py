@@ -1,0 +1,112 @@
+"""The cost model of a case: particles, neighbours, steps, memory and seconds, estimated from its
+parameters before anything is built.
+
+The step count is checked when a case is made (it does not depend on the machine); the memory
+against the machine where the case runs (``check_memory``, called by the solver), so a config
+planned on a cluster's login node is not refused for the login node's memory. The seconds group
+cases into batches and size a cluster job's runtime (``batch.plan``, the Snakefile).
+"""
+import os
+
+from .parameters import CaseError, setting
+from .registry import INTEGRATORS, METHODS
+from .scenes import SCENES
+
+# More steps than this (t_end / dt) are refused unless allow_large: days of stepping.
+MAX_STEPS = 1e8
+# Never more steps than this, allowed or not: step numbers must be exact in a float64 (2^53).
+STEP_COUNT_LIMIT = 2.0**53
+# Memory estimate: bytes per particle pair while the operator is assembled (two int64 indices and
+# five float64 arrays: offsets, distance, kernel derivative, weight), and per output field value
+# (T, T_exact and error, float64 each).
+BYTES_PER_PAIR = 2 * 8 + 5 * 8
+BYTES_PER_FIELD_VALUE = 3 * 8
+# The five-point operator's spectral radius is 8 alpha / dx^2; it stands for SPH's in the step
+# count estimate of a dt rule (the exact limit is only known once the operator is built).
+SPECTRAL_RADIUS_DX2_OVER_ALPHA = 8.0
+# Seconds of one case in one warm process; coarse, only for grouping and cluster resources.
+_FIXED_SECONDS = 0.02  # per case: file write, series set-up
+_PER_PARTICLE_SECONDS = 2e-5  # build, eigenvalues, exact series, errors
+_PER_UPDATE_SECONDS = 2.5e-10  # one particle-neighbour product term of one right-hand side
+_ACCURATE_SEARCH_PER_PARTICLE = 3e-4  # dt = 'accurate': expm_multiply's reference and candidates
+# Steps assumed for a rule-chosen dt in the seconds estimate: a fraction of the output interval
+# ('accurate'), or the Euler-like limit dx^2 / (4 alpha) scaled by dt_fraction ('auto').
+_ACCURATE_STEPS_PER_OUTPUT_UNIT = 10
+
+
+def particle_count_estimate(case):
+    """Real particles (``Scene.particle_estimate``), ghosts excluded."""
+    return SCENES[case.scene].particle_estimate(case)
+
+
+def neighbours_estimate(case):
+    """Neighbours of an interior particle (the method record's estimate)."""
+    return METHODS[case.method].neighbours(case)
+
+
+def memory_estimate(case):
+    """Bytes of the operator's assembly and the output fields."""
+    particles = particle_count_estimate(case)
+    pairs = particles * neighbours_estimate(case)
+    return pairs * BYTES_PER_PAIR + len(case.times) * particles * BYTES_PER_FIELD_VALUE
+
+
+def steps_estimate(case):
+    """(steps to t_end, how they were counted): t_end / dt, or for a dt rule the step it takes
+    on an operator of spectral radius 8 alpha / dx^2 (dt = auto: dt_fraction of the
+    integrator's limit; accurate: down to Euler's limit)."""
+    if case.dt_rule is None:
+        return case.t_end / case.dt, "t_end / dt ="
+    radius = SPECTRAL_RADIUS_DX2_OVER_ALPHA * case.alpha / case.dx**2
+    if case.dt_rule == "auto":
+        step = case.dt_fraction * INTEGRATORS[case.integrator].interval / radius
+    else:
+        step = INTEGRATORS["euler"].interval / radius
+    return case.t_end / step, "about"
+
+
+def check_steps(case):
+    """Refuse (CaseError) a case over MAX_STEPS steps (unless allow_large) or over
+    STEP_COUNT_LIMIT steps, with the estimate."""
+    steps, how = steps_estimate(case)
+    if not steps < STEP_COUNT_LIMIT:
+        raise CaseError(f"<<dt>> = {case.dt!r}: {how} {steps:.3g} steps to <<t_end>> = {case.t_end!r} s; "
+                        f"at most {STEP_COUNT_LIMIT:.3g} can be counted exactly")
+    if steps > MAX_STEPS and not case.allow_large:
+        raise CaseError(f"<<dt>> = {case.dt!r}: {how} {steps:.3g} steps to <<t_end>> = {case.t_end!r} s, "
+                        f"over {MAX_STEPS:.3g}; set {setting('allow_large', True)} to run it anyway")
+
+
+def physical_memory():
+    """This machine's memory (bytes)."""
+    return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+
+
+def memory_refusal(case):
+    """Why ``case`` is refused on this machine (its memory estimate exceeds the machine's and it
+    does not allow_large), as CaseError template text; None when it fits."""
+    memory = physical_memory()
+    need = memory_estimate(case)
+    if need <= memory or case.allow_large:
+        return None
+    return (f"<<n>> = {case.n}: needs about {need / 1e9:.3g} GB ({particle_count_estimate(case)} "
+            f"particles x {neighbours_estimate(case):.0f} neighbours, {len(case.times)} output times), "
+            f"more than this machine's {memory / 1e9:.3g} GB; set {setting('allow_large', True)} to run "
+            "it anyway")
+
+
+def estimated_seconds(case):
+    """Rough wall time (s) of ``case`` in a warm process: fixed costs plus stepping, where a step
+    costs one product term per particle and neighbour for each right-hand side it evaluates."""
+    particles = particle_count_estimate(case)
+    neighbours = neighbours_estimate(case)
+    if case.dt_rule == "accurate":
+        dt = case.output_step_unit / _ACCURATE_STEPS_PER_OUTPUT_UNIT
+    elif case.dt_rule == "auto":
+        dt = case.dt_fraction * case.dx**2 / (4.0 * case.alpha)
+    else:
+        dt = case.dt
+    steps = case.t_end / dt
+    updates = steps * particles * (neighbours + 1.0) * INTEGRATORS[case.integrator].rhs_per_step
+    search = _ACCURATE_SEARCH_PER_PARTICLE * particles if case.dt_rule == "accurate" else 0.0
+    return _FIXED_SECONDS + _PER_PARTICLE_SECONDS * particles + _PER_UPDATE_SECONDS * updates + search

@@ -1,0 +1,229 @@
+"""Parameter declarations and their checks, and the error a bad value raises: the leaf every other
+module may import (numpy only).
+
+A Case field declares its ``Parameter`` (unit, help, check, when it is used, how file names show
+it); the checks here validate one value each and raise ``CaseError`` naming the parameter, the
+value and what is allowed. ``canonical`` is the one text form of a value (file names, wildcards).
+"""
+import dataclasses
+import math
+import numbers
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+# A parameter named in a CaseError's template: <<name>>, or <<name=value>> for a setting.
+_MARK = re.compile(r"<<(\w+)(?:=([^>]*))?>>")
+
+
+class CaseError(ValueError):
+    """A case parameter outside its allowed range.
+
+    The message is a template naming parameters as <<name>> (or <<name=value>>), so each interface
+    names them its own way: ``str()`` as config keys (``ghost``, ``ghost: false``), ``for_cli()`` as
+    options of ``sphstudy run`` (``--ghost``, ``--no-ghost``). ``parameter``: the first one named.
+    """
+
+    def __init__(self, template):
+        super().__init__(template)
+        self.template = template
+        first = _MARK.search(template)
+        self.parameter = first.group(1) if first else None
+
+    def __str__(self):
+        return _MARK.sub(lambda m: m[1] if m[2] is None else f"{m[1]}: {m[2]}", self.template)
+
+    def for_cli(self):
+        """The message naming options of ``sphstudy run``."""
+        return _MARK.sub(lambda m: cli_option(m[1], m[2]), self.template)
+
+
+def cli_option(name, value=None):
+    """The ``sphstudy run`` option of parameter ``name`` (set to ``value`` text, if given)."""
+    option = "--" + name.replace("_", "-")
+    if value in ("true", "false"):
+        return option if value == "true" else "--no-" + option[2:]
+    return option if value is None else f"{option} {value}"
+
+
+def setting(name, value):
+    """``name`` set to ``value`` as a CaseError template mark."""
+    text = ("true" if value else "false") if isinstance(value, (bool, np.bool_)) else canonical(value)
+    return f"<<{name}={text}>>"
+
+
+def canonical(value):
+    """The one text form of a parameter value used in file names and wildcards.
+
+    Floats use the shortest decimal that round-trips (1.28, 0.001, 10), booleans 0/1, tuples
+    their items joined by '-'. It is injective: two different values never share a text.
+    """
+    if isinstance(value, (bool, np.bool_)):
+        return str(int(value))
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):
+        return np.format_float_positional(float(value), trim="-")
+    if isinstance(value, tuple):
+        return "-".join(canonical(v) for v in value)
+    return str(value)
+
+
+def _reader(convert, what):
+    """A check's ``parse``: ``convert`` of the command-line text, or a ValueError saying it must be
+    ``what``."""
+    def parse(text):
+        try:
+            return convert(text)
+        except ValueError:
+            raise ValueError(f"{text!r}: must be {what}") from None
+    return staticmethod(parse)
+
+
+# The checks a parameter declares: each validates a value (raising CaseError naming the parameter)
+# and returns it in its stored form, says what it allows (README table, --help) and reads the
+# value's command-line text. ``needs``: parameters that must be checked before it.
+
+
+@dataclass(frozen=True)
+class Choice:
+    """One of the names of a registry (a dict keyed by name)."""
+
+    names: dict
+    needs = ()
+
+    def check(self, case, declared, value):
+        name = declared.name
+        if not isinstance(value, str) or value not in self.names:
+            raise CaseError(f"<<{name}>> = {value!r}: unknown; choose one of {', '.join(sorted(self.names))}")
+        return value
+
+    def allowed(self):
+        return ", ".join(self.names)
+
+    parse = staticmethod(str)
+
+
+@dataclass(frozen=True)
+class Flag:
+    """True or false (1 / 0 accepted)."""
+
+    needs = ()
+
+    def check(self, case, declared, value):
+        name = declared.name
+        if value not in (True, False) or isinstance(value, str):
+            raise CaseError(f"<<{name}>> = {value!r}: must be true or false (or 1 / 0)")
+        return bool(value)
+
+    def allowed(self):
+        return "true, false"
+
+
+@dataclass(frozen=True)
+class Whole:
+    """A whole number in [low, limit) (limit None: no bound); ``why`` ends the message."""
+
+    low: int
+    limit: int = None
+    why: str = ""
+    needs = ()
+
+    def check(self, case, declared, value):
+        name = declared.name
+        if not (isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+                and self.low <= value and (self.limit is None or value < self.limit)):
+            raise CaseError(f"<<{name}>> = {value!r}: must be a whole number {self.allowed()} ({self.why})")
+        return int(value)
+
+    def allowed(self):
+        return f">= {self.low}" if self.limit is None else f"in [{self.low}, 2**{int(math.log2(self.limit))})"
+
+    parse = _reader(int, "a whole number")
+
+
+@dataclass(frozen=True)
+class Number:
+    """A number (not text, not a boolean) within (low, high), each end open unless closed_...,
+    stored as a float. ``low`` may depend on other parameters: a function of the case, then named
+    ``low_text`` and checked after ``needs``. ``nonzero``: why 0 is refused, if it is."""
+
+    low: float
+    high: float = math.inf
+    closed_below: bool = False
+    closed_above: bool = False
+    why: str = ""
+    low_text: str = None
+    needs: tuple = ()
+    nonzero: str = ""
+
+    def check(self, case, declared, value):
+        name = declared.name
+        low = self.low(case) if callable(self.low) else self.low
+        number = float(value) if is_number(value) else math.nan
+        inside = ((low <= number if self.closed_below else low < number)
+                  and (number <= self.high if self.closed_above else number < self.high))
+        if not inside:
+            unit = f" ({declared.unit})" if declared.unit not in ("", "1") else ""
+            reason = f": {self.why}" if self.why else ""
+            raise CaseError(f"<<{name}>> = {value!r}: {self._range(f'{low:g}')}{unit}{reason}")
+        if self.nonzero and number == 0.0:
+            raise CaseError(f"<<{name}>> = {value!r}: {self.nonzero}, so {name} must not be 0")
+        return number
+
+    def _range(self, low):
+        if not math.isfinite(self.high):
+            return f"must be a finite number > {low}"
+        return f"allowed range is {self._interval(low)}"
+
+    def _interval(self, low):
+        return f"{'[' if self.closed_below else '('}{low}, {self.high:g}{']' if self.closed_above else ')'}"
+
+    def allowed(self):
+        low = self.low_text or f"{self.low:g}"
+        text = self._interval(low) if math.isfinite(self.high) else f"> {low}"
+        return text + (", not 0" if self.nonzero else "")
+
+    parse = _reader(float, "a number")
+
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One Case parameter: its unit ('' for names, flags and counts, '1' for ratios), help text,
+    check, a condition without which it changes nothing (``used_only_if``: (test of the case,
+    the condition as message text)), whether file names hold it (``in_name``) and as what text
+    (``tag``), and the default's words where its value does not say it (``default_text``).
+    ``name`` and ``default`` come from the Case field declaring it (its annotation: the type)."""
+
+    unit: str
+    help: str
+    check: object
+    used_only_if: tuple = None
+    in_name: bool = True
+    tag: str = None
+    default_text: str = None
+    name: str = None
+    default: object = None
+
+    @property
+    def shown_default(self):
+        """The default as README and --help show it."""
+        if self.default_text is not None:
+            return self.default_text
+        if isinstance(self.default, bool):
+            return "true" if self.default else "false"
+        return canonical(self.default)
+
+
+def parameter(default, unit, help, check, **details):
+    """A Case field declaring its ``Parameter`` (see there) with ``default``."""
+    return dataclasses.field(default=default, metadata={"parameter": Parameter(unit, help, check, **details)})
+
+
+
+def is_number(value):
+    """A real number, not text and not a boolean (YAML's true is Python's 1)."""
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+

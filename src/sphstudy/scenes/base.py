@@ -1,0 +1,94 @@
+"""What every scene gives (``Scene``), and the rectangle that the plates share (``Rectangle``)."""
+import dataclasses
+
+import numpy as np
+
+from ..laplacians import CONSERVATIVE
+from ..neighbours import pairs_within
+from ..parameters import CaseError, setting
+from ..particles import lattice, wall_images
+
+# The five-point stencil's reach: the four neighbours at dx and not the diagonals at 1.41 dx.
+FIVE_POINT_REACH = 1.2
+
+
+class Scene:
+    """The interface every scene gives, with defaults for the common parts. Each scene also defines:
+    ``extent`` (width, height of its output grid, cm), ``particle_estimate``, ``particles`` (a
+    ``particles.Lattice``), ``ghosts`` (the images within a reach), ``fd`` (the grid reference's
+    lattice, ghosts and pairs), ``held_temperature``, ``exact``, ``slowest_rate`` and ``envelope``
+    (the continuum's slowest mode: the stability analysis' check and start), ``shortest_time`` (of
+    the exact series) and ``wall_distance``."""
+
+    name = ""
+    uses = ()  # Case parameters this scene reads, beyond those every scene reads
+
+    def initial(self, case, lat):
+        """Ti on the evolving particles, the wall temperature on the held ones (degree_Celsius)."""
+        T = np.full(lat.x.size, float(case.Ti))
+        T[lat.held] = self.held_temperature(case)
+        return T
+
+    def band(self, case):
+        """(low, high): the maximum principle's bounds, the initial and wall temperatures (degree_Celsius)."""
+        values = (case.Ti, self.held_temperature(case))
+        return min(values), max(values)
+
+    def ny(self, case):
+        """Rows of the output grid."""
+        return int(round(self.extent(case)[1] / case.dx)) + 1
+
+    def check(self, case):
+        """Geometry checks beyond the parameters' own (raise ``case.CaseError``); none by default."""
+
+
+class Rectangle(Scene):
+    """A plate [0, L] x [0, H] on the lattice, each of its four walls (x = 0, x = L, y = 0, y = H)
+    a ``particles.Wall``; particles on a held wall are held, all others evolve."""
+
+    def extent(self, case):
+        return case.L, case.H
+
+    def particle_estimate(self, case):
+        return case.n * self.ny(case)
+
+    def check(self, case):
+        rows = case.H / case.dx
+        if abs(rows - round(rows)) > 1e-9 * rows or round(rows) < 2:
+            raise CaseError(
+                f"<<H>> = {case.H!r} cm: must be a whole multiple (>= 2) of dx = L/(n-1) = {case.dx!r} cm")
+        free = [wall.kind for wall in self.walls(case) if not wall.held]
+        if free and not case.ghost and case.laplacian not in CONSERVATIVE:
+            raise CaseError(f"<<ghost>> = {case.ghost!r} with {setting('laplacian', case.laplacian)}: "
+                            f"nothing would impose this scene's {', '.join(sorted(set(free)))} walls "
+                            "(the Laplacian is not conservative, so its truncated sum is not even an "
+                            "insulated wall); "
+                            f"use {setting('ghost', True)} or laplacian {', '.join(CONSERVATIVE)}")
+
+    def particles(self, case):
+        lat = lattice(case.L, case.H, case.n, case.jitter, case.seed)
+        walls = self.walls(case)
+        at = [lat.x == 0.0, lat.x == lat.L, lat.y == 0.0, lat.y == lat.H]
+        held = np.zeros(lat.x.size, dtype=bool)
+        for on_wall, wall in zip(at, walls):
+            held |= on_wall & wall.held
+        return dataclasses.replace(lat, held=held)
+
+    def ghosts(self, case, lat, reach):
+        return wall_images(lat, reach, self.walls(case))
+
+    def fd(self, case):
+        """(lattice, ghosts, pairs) of five-point FD: the lattice (FD takes no jitter), the images a
+        free wall's particles need for their outer neighbour (the ghost-node rule of each wall), the
+        pairs K = -alpha / dx^2 to each of the four neighbours (second order)."""
+        lat = self.particles(case)
+        reach = FIVE_POINT_REACH * lat.dx
+        ghosts = wall_images(lat, reach, self.walls(case), five_point=True)
+        rows = lat.interior
+        qi, pj = pairs_within(lat.x[rows], lat.y[rows], np.concatenate([lat.x, ghosts.x]),
+                              np.concatenate([lat.y, ghosts.y]), reach)
+        return lat, ghosts, (qi, pj, np.full(qi.size, -case.alpha / lat.dx**2))
+
+    def wall_distance(self, case, x, y):
+        """Distance (cm) of the points to the nearest wall."""
+        return np.minimum(np.minimum(x, case.L - x), np.minimum(y, case.H - y))
