@@ -1,0 +1,664 @@
+"""Lagrangian SPH for heat carried by plane Couette flow: moving particles, a Verlet list, numba
+right-hand sides at the particles' current positions.
+
+The split is PySPH's: the motion says where the particles are (``ShearMotion``), the neighbour
+search follows them (``VerletList``), and the Laplacians (``brookshaw_rhs``, ``consistent_rhs``) read
+positions and never know that they moved. ``MovingHeat`` composes the three into the callable
+``f(t, u, out)`` an explicit integrator calls once per stage.
+
+Scene (``couette``): u = (gamma (y - H/2), 0) between plates at y = 0 and y = H sliding with the flow,
+periodic in x on [0, Lx). Particles start on the lattice dx = H / (n - 1): columns i = 0 .. nx - 1
+at x = i dx (nx = Lx / dx, an integer), rows j = 0 .. n - 1 at y = j dx; rows 0 and n - 1 are the
+walls, held; m = ceil(support / dx) more rows outside each wall (j = -m .. -1 and n .. n - 1 + m) are
+held too and move rigidly with their plate (u = -gamma H/2 below, +gamma H/2 above). Rows 1 .. n - 2
+evolve. Particles move exactly: x(t) = x0 + u(y0) t wrapped into [0, Lx); y never changes. Particle
+p = (j + m) nx + i is lattice site (i, j) (``Couette.row``, ``Couette.column``).
+
+Verlet list and its rebuild interval. The list holds every pair closer than reach + skin (minimum
+image in x) at the positions of a time t_b. The row velocity u(y) is Lipschitz in y with constant
+``ShearMotion.rate`` (gamma for Couette: linear in the fluid, and the held rows outside the walls
+move slower than the linear profile would), and y never changes. So two particles with
+|y_i - y_j| >= reach never interact, and for |y_i - y_j| < reach their separation (every periodic
+image of it) changes in time tau by at most rate |y_i - y_j| |tau| < rate reach |tau|. A pair not in
+the list (separation >= reach + skin at t_b) is therefore still outside the support (r >= reach,
+where W = W' = 0) for
+
+    |t - t_b| <= interval = skin / (rate reach).
+
+The list is built at the positions of t_b = t + interval when asked at t outside its window, so it
+serves [t, t + 2 interval] of a forward integration (strain gamma * 2 interval = 2 skin / reach at
+rate gamma) before the next rebuild. Default skin: 0.4 reach (``DEFAULT_SKIN``; the trade-off of list
+length against rebuilds is measured by benchmarks/moving_step.py).
+
+Conventions of the pair arrays: each unordered pair once, pi[k] < pj[k] (int32); the right-hand
+sides skip pairs at r >= the kernel's support exactly (they contribute nothing), so a list may hold
+pairs farther apart (the skin). Held particles are passed through the full temperature array: T has
+one entry per particle, the held ones at their held value; ``evolving`` (index array) maps the slot
+k of ``out`` to particle evolving[k], and only those slots are written.
+"""
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from . import jit_cache  # noqa: F401  (first: sets numba's cache folder before any @njit)
+
+KERNEL_FLAGS = {"cubic_spline": 0, "wendland_c2": 1, "quintic_spline": 2}
+SUPPORT_FACTORS = np.array([2.0, 2.0, 3.0])  # support radius / h, indexed by flag
+DEFAULT_SKIN = 0.4  # skin / reach
+# A moment matrix whose Jacobi-scaled (unit-diagonal) Cholesky factorisation meets a pivot below
+# this is flagged singular (each pivot bounds the smallest eigenvalue of the scaled matrix from above).
+SMALLEST_PIVOT = 1e-10
+
+
+# ----------------------------------------------------------------------------------------- kernels
+# Written in truncated powers (s)_+ = max(s, 0), branch-free: the pair loops below evaluate them on
+# every listed pair, and a branch on r < support mispredicts on about half of a Verlet list's pairs.
+# Beyond the support every term is an exact 0.0, so such pairs add exactly nothing.
+@njit(cache=True, inline="always")
+def _shape(flag, R):
+    """f(R) of kernel ``flag``: W = norm(h) f(r / h)."""
+    if flag == 0:  # cubic B-spline: [(2 - R)_+^3 - 4 (1 - R)_+^3] / 6
+        a = max(2.0 - R, 0.0)
+        b = max(1.0 - R, 0.0)
+        return (a * a * a - 4.0 * b * b * b) / 6.0
+    if flag == 1:  # Wendland C2: (1 - R/2)_+^4 (2 R + 1)
+        a = max(1.0 - 0.5 * R, 0.0)
+        a2 = a * a
+        return a2 * a2 * (2.0 * R + 1.0)
+    a = max(3.0 - R, 0.0)  # quintic: (3 - R)_+^5 - 6 (2 - R)_+^5 + 15 (1 - R)_+^5
+    b = max(2.0 - R, 0.0)
+    c = max(1.0 - R, 0.0)
+    a2, b2, c2 = a * a, b * b, c * c
+    return a2 * a2 * a - 6.0 * b2 * b2 * b + 15.0 * c2 * c2 * c
+
+
+@njit(cache=True, inline="always")
+def _slope(flag, R):
+    """f'(R) of kernel ``flag``: dW/dr = norm(h) f'(r / h) / h."""
+    if flag == 0:
+        a = max(2.0 - R, 0.0)
+        b = max(1.0 - R, 0.0)
+        return -0.5 * a * a + 2.0 * b * b
+    if flag == 1:
+        a = max(1.0 - 0.5 * R, 0.0)
+        return -5.0 * R * a * a * a
+    a = max(3.0 - R, 0.0)
+    b = max(2.0 - R, 0.0)
+    c = max(1.0 - R, 0.0)
+    a2, b2, c2 = a * a, b * b, c * c
+    return -5.0 * (a2 * a2 - 6.0 * b2 * b2 + 15.0 * c2 * c2)
+
+
+@njit(cache=True)
+def kernel_norm(flag, h):
+    """The 2-D normalisation (cm^-2) of kernel ``flag``."""
+    if flag == 0:
+        return 15.0 / (7.0 * math.pi * h * h)
+    if flag == 1:
+        return 7.0 / (4.0 * math.pi * h * h)
+    return 7.0 / (478.0 * math.pi * h * h)
+
+
+@njit(cache=True)
+def kernel_w(flag, r, h):
+    """W(r, h) (cm^-2) of kernel ``flag`` (``KERNEL_FLAGS``), as ``kernels.KERNELS[name].value``;
+    exactly 0 from r = support on (r / h may round below the support factor there)."""
+    if r >= SUPPORT_FACTORS[flag] * h:
+        return 0.0
+    return kernel_norm(flag, h) * _shape(flag, r / h)
+
+
+@njit(cache=True)
+def kernel_dwdr(flag, r, h):
+    """dW/dr (cm^-3) of kernel ``flag``, as ``kernels.KERNELS[name].dwdr``; exactly 0 from the
+    support on."""
+    if r >= SUPPORT_FACTORS[flag] * h:
+        return 0.0
+    return kernel_norm(flag, h) / h * _slope(flag, r / h)
+
+
+@njit(cache=True)
+def kernel_arrays(flag, r, h):
+    """(W, dW/dr) of kernel ``flag`` on an array of distances (for checks; the RHS call the scalars)."""
+    w = np.empty(r.size)
+    dw = np.empty(r.size)
+    for k in range(r.size):
+        w[k] = kernel_w(flag, r[k], h)
+        dw[k] = kernel_dwdr(flag, r[k], h)
+    return w, dw
+
+
+# ------------------------------------------------------------------------------------------ motion
+@dataclass(frozen=True)
+class ShearMotion:
+    """Particles moving along x with a velocity fixed per particle, periodic in x on [0, Lx).
+
+    x0, y0: starting positions (every particle, held rows included); u: each particle's x velocity.
+    """
+
+    x0: np.ndarray
+    y0: np.ndarray
+    u: np.ndarray
+    Lx: float
+
+    def positions(self, t):
+        """(x, y) at time t: x = x0 + u t wrapped into [0, Lx), y = y0 (new arrays)."""
+        x = np.empty_like(self.x0)
+        _advance(self.x0, self.u, t, self.Lx, x)
+        return x, self.y0.copy()
+
+    def x_into(self, t, x):
+        """x at time t written into ``x`` (no allocation; y is ``y0``)."""
+        _advance(self.x0, self.u, t, self.Lx, x)
+
+    @property
+    def rate(self):
+        """Lipschitz constant of u in y (s^-1): the largest |du / dy| between consecutive distinct
+        y. |u_i - u_j| <= rate |y_i - y_j| for every pair, which fixes the Verlet list's interval."""
+        y, first = np.unique(self.y0, return_index=True)
+        if y.size < 2:
+            return 0.0
+        u = self.u[first]
+        if not all(np.ptp(self.u[self.y0 == yy]) == 0 for yy in y):
+            raise ValueError("the velocity must be one per row (a function of y)")
+        return float(np.max(np.abs(np.diff(u)) / np.diff(y)))
+
+
+@njit(cache=True)
+def _advance(x0, u, t, Lx, x):
+    for p in range(x0.size):
+        v = (x0[p] + u[p] * t) % Lx
+        x[p] = v if v < Lx else 0.0  # % of a tiny negative number can round to Lx
+    return x
+
+
+@dataclass(frozen=True)
+class Couette:
+    """The plane Couette scene of the module doc: motion, index arrays and labels."""
+
+    motion: ShearMotion
+    H: float
+    n: int
+    nx: int
+    m: int
+    dx: float
+    gamma: float
+    row: np.ndarray  # lattice row j of each particle (-m .. n - 1 + m)
+    column: np.ndarray  # lattice column i (0 .. nx - 1)
+    evolving: np.ndarray  # particles of rows 1 .. n - 2 (int64, ascending)
+    held: np.ndarray  # walls and outside rows
+    bottom: np.ndarray  # held particles of the lower plate (rows <= 0)
+    top: np.ndarray  # held particles of the upper plate (rows >= n - 1)
+
+    @property
+    def volume(self):
+        return self.dx * self.dx
+
+
+def couette(H, Lx, n, gamma, support):
+    """The Couette scene with m = ceil(support / dx) held rows outside each wall (``support``: the
+    kernel's support radius, cm). Lx must be a whole number of dx."""
+    dx = H / (n - 1)
+    nx = int(round(Lx / dx))
+    if nx < 1 or abs(nx * dx - Lx) > 1e-9 * Lx:
+        raise ValueError(f"Lx = {Lx} is not a whole number of dx = {dx}")
+    m = int(math.ceil(support / dx - 1e-9))
+    rows = np.arange(-m, n + m)
+    row = np.repeat(rows, nx)
+    column = np.tile(np.arange(nx), rows.size)
+    y0 = row * dx
+    u = np.where(row < 0, -0.5 * gamma * H,
+                 np.where(row > n - 1, 0.5 * gamma * H, gamma * (y0 - 0.5 * H)))
+    motion = ShearMotion(x0=column * dx, y0=y0, u=u, Lx=float(Lx))
+    inside = (row >= 1) & (row <= n - 2)
+    return Couette(motion=motion, H=float(H), n=n, nx=nx, m=m, dx=dx, gamma=float(gamma), row=row,
+                   column=column, evolving=np.flatnonzero(inside), held=np.flatnonzero(~inside),
+                   bottom=np.flatnonzero(row <= 0), top=np.flatnonzero(row >= n - 1))
+
+
+# ----------------------------------------------------------------------------- periodic cell list
+@njit(cache=True)
+def _cell_pairs(x, y, Lx, radius, ymax, needed):
+    """Every unordered pair closer than ``radius`` (minimum image in x, none in y), |y_i - y_j| <
+    ymax, with a needed particle, as (pi, pj) int32, pi < pj, sorted by (pi, pj). Cells at least ``radius`` wide, at
+    least 3 across (Lx >= 3 radius, checked by the caller); half stencil: each cell with itself and
+    its right, upper-left, upper and upper-right neighbours, wrapping in x."""
+    n = x.size
+    ncx = int(Lx / radius)
+    wx = Lx / ncx
+    y0 = y.min()
+    ncy = max(1, int(math.ceil((y.max() - y0) / radius)))
+    cell_of = np.empty(n, np.int64)
+    start = np.zeros(ncx * ncy + 1, np.int64)
+    for p in range(n):
+        cx = min(int(x[p] / wx), ncx - 1)
+        cy = min(int((y[p] - y0) / radius), ncy - 1)
+        cell_of[p] = cy * ncx + cx
+        start[cell_of[p] + 1] += 1
+    for c in range(ncx * ncy):
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
+    order = np.empty(n, np.int64)
+    for p in range(n):
+        order[fill[cell_of[p]]] = p
+        fill[cell_of[p]] += 1
+    xs = np.empty(n)  # positions in cell order: the inner loop reads them contiguously
+    ys = np.empty(n)
+    keep = np.empty(n, np.int64)
+    for s in range(n):
+        xs[s] = x[order[s]]
+        ys[s] = y[order[s]]
+        keep[s] = 1 if needed[order[s]] else 0
+    # Upper bound on the candidates, so that the pairs are written in one pass.
+    capacity = 0
+    for cy in range(ncy):
+        for cx in range(ncx):
+            a = start[cy * ncx + cx + 1] - start[cy * ncx + cx]
+            others = start[cy * ncx + (cx + 1) % ncx + 1] - start[cy * ncx + (cx + 1) % ncx]
+            if cy + 1 < ncy:
+                for ox in (-1, 0, 1):
+                    c = (cy + 1) * ncx + (cx + ox) % ncx
+                    others += start[c + 1] - start[c]
+            capacity += a * (a - 1) // 2 + a * others
+    si = np.empty(capacity + 1, np.int64)  # cell-order slots; written branch-free (one spare)
+    sj = np.empty(capacity + 1, np.int64)
+    r2max = radius * radius
+    y2max = ymax * ymax
+    half = 0.5 * Lx
+    k = 0
+    for cy in range(ncy):
+        for cx in range(ncx):
+            c = cy * ncx + cx
+            for step in range(5):
+                if step == 0:
+                    d = c
+                else:
+                    oy = 0 if step == 1 else 1
+                    ox = 1 if (step == 1 or step == 4) else step - 3
+                    if cy + oy >= ncy:
+                        continue
+                    d = (cy + oy) * ncx + (cx + ox) % ncx
+                for s in range(start[c], start[c + 1]):
+                    xq = xs[s]
+                    yq = ys[s]
+                    kq = keep[s]
+                    first = s + 1 if step == 0 else start[d]
+                    for t in range(first, start[d + 1]):
+                        ddx = xq - xs[t]
+                        if ddx > half:
+                            ddx -= Lx
+                        elif ddx < -half:
+                            ddx += Lx
+                        ddy = yq - ys[t]
+                        si[k] = s
+                        sj[k] = t
+                        k += (ddx * ddx + ddy * ddy < r2max) * (ddy * ddy < y2max) * (kq | keep[t])
+    # To particle numbers, pi < pj, then sorted by (pi, pj): counting sorts by pj, then (stably) pi.
+    count = np.zeros(n + 1, np.int64)
+    a_ = np.empty(k, np.int64)
+    b_ = np.empty(k, np.int64)
+    for e in range(k):
+        p = order[si[e]]
+        q = order[sj[e]]
+        a_[e] = min(p, q)
+        b_[e] = max(p, q)
+        count[b_[e] + 1] += 1
+    for p in range(n):
+        count[p + 1] += count[p]
+    tmp = np.empty(k, np.int64)
+    for e in range(k):
+        tmp[count[b_[e]]] = e
+        count[b_[e]] += 1
+    count[:] = 0
+    for e in range(k):
+        count[a_[e] + 1] += 1
+    for p in range(n):
+        count[p + 1] += count[p]
+    pi = np.empty(k, np.int32)
+    pj = np.empty(k, np.int32)
+    for f in range(k):
+        e = tmp[f]
+        slot = count[a_[e]]
+        pi[slot] = a_[e]
+        pj[slot] = b_[e]
+        count[a_[e]] += 1
+    return pi, pj
+
+
+def periodic_pairs(x, y, Lx, radius, needed=None, ymax=np.inf):
+    """(pi, pj): every unordered pair with minimum-image distance < radius, pi < pj (int32, sorted
+    by (pi, pj)); x periodic on [0, Lx) (x must lie in it), y not. Only pairs with |y_i - y_j| <
+    ymax, and (``needed``: bool per particle) with at least one needed particle. Lx >= 3 radius."""
+    if Lx < 3.0 * radius:
+        raise ValueError(f"Lx = {Lx} < 3 x the search radius {radius}: too few cells across")
+    if needed is None:
+        needed = np.ones(x.size, np.bool_)
+    return _cell_pairs(np.ascontiguousarray(x, float), np.ascontiguousarray(y, float), float(Lx),
+                       float(radius), float(ymax), np.ascontiguousarray(needed, np.bool_))
+
+
+class VerletList:
+    """The pairs within ``reach`` of moving particles, from a list within reach + skin rebuilt only
+    when asked for a time outside its window (module doc).
+
+    ``skin``: cm (default DEFAULT_SKIN * reach). ``needed``: as in ``periodic_pairs`` (e.g. the
+    evolving particles: pairs of two held ones are never used). ``interval``: override of the
+    validity interval skin / (rate reach), for checks only (a too long one misses pairs).
+    ``pairs(t)`` returns (pi, pj), each unordered pair once, pi < pj, int32, sorted by (pi, pj),
+    valid at t: it contains every pair closer than reach at t, and more: all pairs closer than
+    reach + skin at t_b with |y_i - y_j| < reach (the others can never come within reach).
+    """
+
+    def __init__(self, motion, reach, skin=None, needed=None, interval=None):
+        self.motion = motion
+        self.reach = float(reach)
+        self.skin = DEFAULT_SKIN * self.reach if skin is None else float(skin)
+        self.needed = None if needed is None else np.asarray(needed, np.bool_)
+        rate = motion.rate
+        if interval is None:
+            interval = np.inf if rate == 0.0 else self.skin / (rate * self.reach)
+        self.interval = float(interval)
+        self.rebuilds = 0
+        self.built_at = None
+        self._pairs = None
+        # Positions carry round-off (x0 + u t, the wrap): search a hair wider than reach + skin.
+        self.radius = (self.reach + self.skin) * (1.0 + 1e-12)
+
+    def valid(self, t):
+        return self.built_at is not None and abs(t - self.built_at) <= self.interval
+
+    def pairs(self, t):
+        if not self.valid(t):
+            self.rebuild(t + (self.interval if np.isfinite(self.interval) else 0.0))
+        return self._pairs
+
+    def rebuild(self, t_b):
+        """Build the list at the positions of time t_b (usually called by ``pairs``)."""
+        x, y = self.motion.positions(t_b)
+        # y never changes: a pair |y_i - y_j| >= reach apart never comes within reach (module doc).
+        self._pairs = periodic_pairs(x, y, self.motion.Lx, self.radius, self.needed, self.reach)
+        self.built_at = float(t_b)
+        self.rebuilds += 1
+
+
+# -------------------------------------------------------------------------------- right-hand sides
+@njit(cache=True, inline="always")
+def _offset(x, y, i, j, Lx, inv_L):
+    """x_j - x_i (minimum image in x: Lx >= 2 x the reach) and y_j - y_i."""
+    ddx = x[j] - x[i]
+    if ddx > 0.5 * Lx:
+        ddx -= Lx
+    elif ddx < -0.5 * Lx:
+        ddx += Lx
+    return ddx, y[j] - y[i]
+
+
+@njit(cache=True)
+def brookshaw_rhs(x, y, T, pi, pj, kernel, h, volume, alpha, Lx, evolving, out):
+    """out[k] = dT/dt of particle evolving[k] by Brookshaw's Laplacian at positions (x, y):
+
+        dT_i/dt = sum_j K_ij (T_i - T_j),  K_ij = 2 alpha V W'(r_ij) / r_ij  (< 0: hot -> cold),
+
+    as ``laplacians.brookshaw``; offsets by the minimum image in x (period Lx). (pi, pj): each
+    unordered pair once; pairs at r >= support add exactly nothing. T: every particle. Returns out.
+    """
+    acc = np.zeros(x.size)
+    c = 2.0 * alpha * volume * kernel_norm(kernel, h) / (h * h)  # W'/r = norm f'(R) / (h^2 R)
+    inv_h = 1.0 / h
+    inv_L = 1.0 / Lx
+    s2 = (SUPPORT_FACTORS[kernel] * h) ** 2
+    for k in range(pi.size):
+        i = pi[k]
+        j = pj[k]
+        ddx, ddy = _offset(x, y, i, j, Lx, inv_L)
+        r2 = ddx * ddx + ddy * ddy
+        if 0.0 < r2 < s2:  # a branch: the sqrt and division only inside the support
+            R = math.sqrt(r2) * inv_h
+            term = c * _slope(kernel, R) / R * (T[i] - T[j])
+            acc[i] += term
+            acc[j] -= term
+    for k in range(evolving.size):
+        out[k] = acc[evolving[k]]
+    return out
+
+
+@njit(cache=True, inline="always")
+def _moment_solve(M, q, L, s, z, beta):
+    """beta[q] = M_q^-1 (0, 0, 1, 0, 1), M_q symmetric 5 x 5 from its upper triangle M[q, :15], by
+    Cholesky of its Jacobi scaling (unit diagonal). False (beta[q] = 0) if a pivot falls below
+    SMALLEST_PIVOT: singular, or nearly (every pivot bounds the scaled matrix's smallest eigenvalue
+    from above)."""
+    e = 0
+    for a in range(5):
+        for b in range(a, 5):
+            L[b, a] = M[q, e]  # lower triangle of M_q
+            e += 1
+    for a in range(5):
+        beta[q, a] = 0.0
+        if not L[a, a] > 0.0:
+            return False
+        s[a] = 1.0 / math.sqrt(L[a, a])
+    for a in range(5):
+        for b in range(a + 1):
+            v = L[a, b] * s[a] * s[b]
+            for c in range(b):
+                v -= L[a, c] * L[b, c]
+            if a == b:
+                if not v > SMALLEST_PIVOT:
+                    return False
+                L[a, a] = math.sqrt(v)
+            else:
+                L[a, b] = v / L[b, b]
+    for a in range(5):  # L z = S e
+        v = s[a] if (a == 2 or a == 4) else 0.0
+        for c in range(a):
+            v -= L[a, c] * z[c]
+        z[a] = v / L[a, a]
+    for a in range(4, -1, -1):  # L^T w = z, beta = S w
+        v = z[a]
+        for c in range(a + 1, 5):
+            v -= L[c, a] * z[c]
+        z[a] = v / L[a, a]
+    for a in range(5):
+        beta[q, a] = s[a] * z[a]
+    return True
+
+
+@njit(cache=True)
+def consistent_rhs(x, y, T, pi, pj, kernel, h, volume, alpha, Lx, evolving, out):
+    """out[k] = dT/dt of particle evolving[k] by the consistent Laplacian at positions (x, y)
+    (``consistent.py``): with xi_ij = (x_j - x_i) / h (minimum image in x) and
+    P = (xi_x, xi_y, xi_x^2/2, xi_x xi_y, xi_y^2/2), M_i = sum_j V W_ij P P^T over i's neighbours at
+    these positions, beta_i = M_i^-1 (0, 0, 1, 0, 1) and
+
+        dT_i/dt = alpha sum_j a_ij (T_j - T_i),  a_ij = V W_ij (beta_i . P(xi_ij)) / h^2.
+
+    Exact on quadratics where M_i is invertible. Arguments as ``brookshaw_rhs``. Returns the number
+    of evolving particles whose moment matrix is singular (their out is NaN); 0 when all is well.
+
+    M_i's 15 entries are 12 moments sum_j V W a^p b^q (p + q = 2, 3, 4; (a, b) = xi_ij); seen from
+    j the offset is -xi, so the odd (third-order) moments change sign.
+    """
+    ne = evolving.size
+    slot = np.full(x.size, ne, np.int64)  # held particles write to the spare row ne
+    for k in range(ne):
+        slot[evolving[k]] = k
+    inv_h = 1.0 / h
+    inv_L = 1.0 / Lx
+    s2 = (SUPPORT_FACTORS[kernel] * h) ** 2
+    norm = volume * kernel_norm(kernel, h)
+    # The pairs inside the support with an evolving particle, with their offsets and V W.
+    ci = np.empty(pi.size, np.int64)
+    cj = np.empty(pi.size, np.int64)
+    ca = np.empty(pi.size)
+    cb = np.empty(pi.size)
+    cw = np.empty(pi.size)
+    mom = np.zeros((ne + 1, 12))  # a2 ab b2 | a3 a2b ab2 b3 | a4 a3b a2b2 ab3 b4 ; row ne: held
+    n_in = 0
+    for k in range(pi.size):
+        i = pi[k]
+        j = pj[k]
+        ddx, ddy = _offset(x, y, i, j, Lx, inv_L)
+        r2 = ddx * ddx + ddy * ddy
+        if r2 < s2 and (slot[i] < ne or slot[j] < ne):
+            a = ddx * inv_h
+            b = ddy * inv_h
+            wk = norm * _shape(kernel, math.sqrt(r2) * inv_h)
+            si = slot[i]
+            sj = slot[j]
+            ci[n_in] = i
+            cj[n_in] = j
+            ca[n_in] = a
+            cb[n_in] = b
+            cw[n_in] = wk
+            n_in += 1
+            aa = wk * a * a
+            ab = wk * a * b
+            bb = wk * b * b
+            m = mom[si]
+            n = mom[sj]
+            m[0] += aa
+            n[0] += aa
+            m[1] += ab
+            n[1] += ab
+            m[2] += bb
+            n[2] += bb
+            t = aa * a
+            m[3] += t
+            n[3] -= t
+            t = aa * b
+            m[4] += t
+            n[4] -= t
+            t = bb * a
+            m[5] += t
+            n[5] -= t
+            t = bb * b
+            m[6] += t
+            n[6] -= t
+            t = aa * a * a
+            m[7] += t
+            n[7] += t
+            t = aa * a * b
+            m[8] += t
+            n[8] += t
+            t = aa * b * b
+            m[9] += t
+            n[9] += t
+            t = bb * a * b
+            m[10] += t
+            n[10] += t
+            t = bb * b * b
+            m[11] += t
+            n[11] += t
+    beta = np.zeros((ne + 1, 5))
+    M = np.empty((ne, 15))
+    for q in range(ne):  # upper triangle of M_q = sum w P P^T, P = (a, b, a^2/2, ab, b^2/2)
+        m = mom[q]
+        M[q, 0] = m[0]
+        M[q, 1] = m[1]
+        M[q, 2] = 0.5 * m[3]
+        M[q, 3] = m[4]
+        M[q, 4] = 0.5 * m[5]
+        M[q, 5] = m[2]
+        M[q, 6] = 0.5 * m[4]
+        M[q, 7] = m[5]
+        M[q, 8] = 0.5 * m[6]
+        M[q, 9] = 0.25 * m[7]
+        M[q, 10] = 0.5 * m[8]
+        M[q, 11] = 0.25 * m[9]
+        M[q, 12] = m[9]
+        M[q, 13] = 0.5 * m[10]
+        M[q, 14] = 0.25 * m[11]
+    L = np.empty((5, 5))
+    sc = np.empty(5)
+    z = np.empty(5)
+    bad = 0
+    ok = np.ones(ne, np.bool_)
+    for q in range(ne):
+        if not _moment_solve(M, q, L, sc, z, beta):
+            bad += 1
+            ok[q] = False
+    acc = np.zeros(ne + 1)
+    for e in range(n_in):
+        i = ci[e]
+        j = cj[e]
+        si = slot[i]
+        sj = slot[j]
+        a = ca[e]
+        b = cb[e]
+        p2 = 0.5 * a * a
+        p3 = a * b
+        p4 = 0.5 * b * b
+        quad_i = beta[si, 2] * p2 + beta[si, 3] * p3 + beta[si, 4] * p4
+        lin_i = beta[si, 0] * a + beta[si, 1] * b
+        quad_j = beta[sj, 2] * p2 + beta[sj, 3] * p3 + beta[sj, 4] * p4
+        lin_j = beta[sj, 0] * a + beta[sj, 1] * b
+        wd = cw[e] * (T[j] - T[i])
+        acc[si] += wd * (quad_i + lin_i)  # P(xi) from i
+        acc[sj] -= wd * (quad_j - lin_j)  # P(-xi) from j, and T_i - T_j
+    scale = alpha * inv_h * inv_h
+    for q in range(ne):
+        out[q] = scale * acc[q] if ok[q] else np.nan
+    return bad
+
+
+RHS = {"brookshaw": brookshaw_rhs, "consistent": consistent_rhs}
+
+
+class SingularMoments(ArithmeticError):
+    """Some evolving particle's neighbours cannot fix a quadratic at the current positions."""
+
+
+# ------------------------------------------------------------------------------------- composition
+class MovingHeat:
+    """dT/dt of the evolving particles at time t, for an explicit integrator: ``f(t, u, out)``.
+
+    u: the evolving particles' temperatures (in the order of ``evolving``); out: same length,
+    overwritten with dT/dt. Each call puts the particles at their positions of time t (so every
+    Runge-Kutta stage uses its own), takes the Verlet list's pairs valid at t, fills the full
+    temperature array (held particles at ``held_temperature``'s entries) and calls the Laplacian.
+
+    ``held_temperature``: one entry per particle; the held ones' entries are used, the evolving
+    ones' ignored. ``laplacian``: "brookshaw" or "consistent". ``verlet``: a ``VerletList`` to use
+    (default: one over ``motion`` with reach = the support and ``skin``, needed = the evolving).
+    Raises ``SingularMoments`` if the consistent Laplacian meets a singular moment matrix.
+    """
+
+    def __init__(self, motion, evolving, held_temperature, laplacian="brookshaw",
+                 kernel="cubic_spline", h=1.0, volume=1.0, alpha=1.0, skin=None, verlet=None):
+        self.motion = motion
+        self.evolving = np.ascontiguousarray(evolving, np.int64)
+        self.T = np.array(held_temperature, dtype=float)
+        self.laplacian = laplacian
+        self.flag = KERNEL_FLAGS[kernel]
+        self.h, self.volume, self.alpha = float(h), float(volume), float(alpha)
+        if verlet is None:
+            needed = np.zeros(motion.x0.size, np.bool_)
+            needed[self.evolving] = True
+            verlet = VerletList(motion, SUPPORT_FACTORS[self.flag] * self.h, skin, needed)
+        self.verlet = verlet
+        self.x = np.empty_like(motion.x0)
+        self.y = np.ascontiguousarray(motion.y0, float)
+        self._rhs = RHS[laplacian]
+
+    def __call__(self, t, u, out):
+        self.motion.x_into(t, self.x)
+        pi, pj = self.verlet.pairs(t)
+        self.T[self.evolving] = u
+        bad = self._rhs(self.x, self.y, self.T, pi, pj, self.flag, self.h, self.volume, self.alpha,
+                        self.motion.Lx, self.evolving, out)
+        if self.laplacian == "consistent" and bad:
+            raise SingularMoments(f"{bad} evolving particles have a singular moment matrix at t = {t}")
+        return out
+
+
+def couette_heat(scene, T_bottom, T_top, laplacian="brookshaw", kernel="cubic_spline",
+                 h_over_dx=1.25, alpha=1.0, skin=None):
+    """``MovingHeat`` on a ``couette`` scene, plates held at T_bottom (rows <= 0) and T_top."""
+    held = np.zeros(scene.motion.x0.size)
+    held[scene.bottom] = T_bottom
+    held[scene.top] = T_top
+    return MovingHeat(scene.motion, scene.evolving, held, laplacian, kernel, h_over_dx * scene.dx,
+                      scene.volume, alpha, skin)
