@@ -1,15 +1,16 @@
 $schema: "https://json-schema.org/draft/2020-12/schema"
 title: sphstudy study config
 description: >-
-  the keys name, grid, fixed, cases, figures and optimise (README, "The study"). Parameter names and values
+  the keys name, grid, grids, fixed, cases, figures and optimise (README, "The study"). Parameter names and values
   are checked by building every Case, so this schema holds no list of parameters.
 type: object
 additionalProperties: false
 required: [name]
 allOf:
-  - description: grid or cases (or both)
+  - description: grid, grids or cases (or several)
     anyOf:
       - required: [grid]
+      - required: [grids]
       - required: [cases]
 properties:
   name:
@@ -17,17 +18,12 @@ properties:
     type: string
     pattern: "^[A-Za-z0-9][A-Za-z0-9_.-]*$"
     not: {enum: [cases, logs, benchmarks]}
-  grid:
-    description: "a mapping of Case parameters to sweep; the study runs the full Cartesian product of their values"
-    type: object
-    minProperties: 1
-    additionalProperties:
-      description: "a list of values, or a range {start, stop, step} (start, start + step, ... up to stop)"
-      anyOf:
-        - type: array
-          minItems: 1
-          items: {$ref: "#/$defs/value"}
-        - $ref: "#/$defs/range"
+  grid: {$ref: "#/$defs/grid"}
+  grids:
+    description: "a list of grids, each a mapping as grid; the study runs the union of their products"
+    type: array
+    minItems: 1
+    items: {$ref: "#/$defs/grid"}
   fixed:
     description: a mapping of Case parameters applied to every case
     type: object
@@ -50,8 +46,19 @@ properties:
     type: array
     uniqueItems: true
     items:
-      enum: [fig3_error_vs_h, contours, timing, speed_vs_error, stability_map, lattice_factor, error_vs_time]
+      enum: [fig3_error_vs_h, contours, timing, speed_vs_error, stability_map, lattice_factor, error_vs_time, error_vs_peclet]
 $defs:
+  grid:
+    description: "a mapping of Case parameters to sweep; the study runs the full Cartesian product of their values"
+    type: object
+    minProperties: 1
+    additionalProperties:
+      description: "a list of values, or a range {start, stop, step} (start, start + step, ... up to stop)"
+      anyOf:
+        - type: array
+          minItems: 1
+          items: {$ref: "#/$defs/value"}
+        - $ref: "#/$defs/range"
   value:
     allOf:
       - description: "a number written as one, not as text: YAML reads 1e-3 as text, so write 1.0e-3 or 0.001"

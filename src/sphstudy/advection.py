@@ -30,6 +30,10 @@ from . import jit_cache  # noqa: F401  (first: sets numba's cache folder before 
 MUSCL = 0
 WENO5 = 1
 SCHEMES = {"muscl": MUSCL, "weno5": WENO5}
+# Every grid treatment of the flow a case may choose: the two reconstructions, or the co-moving
+# grid (``comoving_rhs``; no reconstruction, so no flag of advection_diffusion_rhs).
+COMOVING = -1
+ADVECTION = {**SCHEMES, "comoving": COMOVING}
 
 # WENO5-JS constants (Jiang & Shu 1996; Shu 1998, NASA/CR-97-206253, eqs. 2.10-2.17 and 2.20).
 WENO_EPS = 1e-6

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import cost
+from .advection import ADVECTION
 from .kernels import KERNELS
 from .laplacians import LAPLACIANS
 from .parameters import CaseError, Choice, Flag, Number, Whole, canonical, is_number, parameter, setting
@@ -150,6 +151,25 @@ class Case:
                           Number(1e-6, 1e6, closed_below=True, closed_above=True))
     T_inf: float = parameter(0.0, "degree_Celsius", "ambient temperature of the convective walls",
                              Number(-1e100, 1e100, closed_below=True, closed_above=True))
+    # Heat carried by plane Couette flow (scene couette): u = (gamma (y - gap/2), 0) between plates
+    # at y = 0 and y = gap sliding with the flow; Ti is the Gaussian's amplitude over Tb.
+    gamma: float = parameter(1.0, "s-1", "shear rate of the Couette flow (0: no flow)",
+                             Number(0.0, 1e6, closed_below=True, closed_above=True))
+    sigma0: float = parameter(1.0, "cm", "initial width of the Gaussian",
+                              Number(1e-6, 1e6, closed_below=True, closed_above=True))
+    Lx: float = parameter(20.0, "cm", "period of the Couette channel along x, a whole multiple of dx",
+                          Number(1e-6, 1e6, closed_below=True, closed_above=True))
+    gap: float = parameter(20.0, "cm", "distance between the Couette plates; dx = gap / (n - 1)",
+                           Number(1e-6, 1e6, closed_below=True, closed_above=True))
+    c0x: float = parameter(10.0, "cm", "initial centre of the Gaussian along x, in [0, Lx)",
+                           Number(-1e6, 1e6, closed_below=True, closed_above=True))
+    c0y: float = parameter(2.5, "cm", "initial centre of the Gaussian above the mid-plane, in (-gap/2, gap/2)",
+                           Number(-1e6, 1e6, closed_below=True, closed_above=True))
+    advection: str = parameter(
+        "muscl", "", "grid scheme for moving material: muscl (MC limiter), weno5 (WENO5-JS), comoving "
+        "(the grid sheared with the flow)", Choice(ADVECTION),
+        used_only_if=(lambda case: case.method == "fd" and SCENES[case.scene].moving,
+                      "<<method=fd>> on a moving scene"))
     dt_fraction: float = parameter(0.5, "1", "with dt auto, dt is this fraction of the exact stability limit",
                                    Number(0.0), used_only_if=(lambda case: case.dt_rule == "auto", "<<dt=auto>>"))
     allow_unstable: bool = parameter(False, "", "run a dt above the exact stability limit instead of "
@@ -224,8 +244,8 @@ class Case:
 
     @property
     def dx(self):
-        """Particle spacing (cm): the scene's width over n - 1."""
-        return SCENES[self.scene].extent(self)[0] / (self.n - 1)
+        """Particle spacing (cm): the scene's (``Scene.spacing``; its width over n - 1 by default)."""
+        return SCENES[self.scene].spacing(self)
 
     @property
     def h(self):

@@ -128,12 +128,14 @@ def load_study(config, schema=None):
     fixed = dict(config.get("fixed") or {})
     _check_names("fixed", fixed)
     entries = []  # (where, parameters, sections naming them, notes)
-    if "grid" in config:
-        grid = {name: _grid_values(name, spec) for name, spec in config["grid"].items()}
-        _check_names("grid", grid)
+    grids = [("grid", config["grid"])] if "grid" in config else []
+    grids += [(f"grids[{k}]", spec) for k, spec in enumerate(config.get("grids") or [])]
+    for where, spec in grids:
+        grid = {name: _grid_values(name, values) for name, values in spec.items()}
+        _check_names(where, grid)
         for values in itertools.product(*grid.values()):
             parameters = {**fixed, **dict(zip(grid, values))}
-            entries.append(("grid", parameters, [("grid", grid), ("fixed", fixed)], {}))
+            entries.append((where, parameters, [(where, grid), ("fixed", fixed)], {}))
     for i, extra in enumerate(config.get("cases") or []):
         where = f"cases[{i}]"
         own = {key: value for key, value in extra.items() if key not in NOTE_KEYS}
@@ -148,7 +150,7 @@ def load_study(config, schema=None):
         cases.setdefault(case.name(), case)
         if note:
             notes[case.name()] = note
-    axes = list(config.get("grid") or {})
+    axes = list(dict.fromkeys(name for _, spec in grids for name in spec))
     axes += [name for name in PARAMETERS
              if name not in axes and len({getattr(case, name) for case in cases.values()}) > 1]
     grid_axes = axes if fills_product([[getattr(c, a) for c in cases.values()] for a in axes]) else []

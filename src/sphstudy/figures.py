@@ -34,6 +34,7 @@ FIGURES = {figure.name: figure for figure in (
     Figure("stability_map", (), ("stability_map.png",)),
     Figure("lattice_factor", ("h_over_dx",), ("lattice_factor.png",)),
     Figure("error_vs_time", (), ("error_vs_time.png",)),
+    Figure("error_vs_peclet", (), ("error_vs_peclet.csv", "error_vs_peclet.png")),
 )}
 # What a config makes unless it says otherwise: the paper's figures (a grid over h_over_dx, ghost).
 PAPER_FIGURES = tuple(FIGURES)[:4]

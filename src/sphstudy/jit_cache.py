@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numba
 
-JITTED_MODULES = ("neighbours.py", "spmv.py", "integrators.py")
+JITTED_MODULES = ("neighbours.py", "spmv.py", "integrators.py", "advection.py", "moving.py")
 
 
 def cache_dir(package=Path(__file__).parent):

@@ -223,6 +223,50 @@ def error_vs_time(table, paths):
     _save(fig, paths[0])
 
 
+def scheme_label(row):
+    """How a moving case was solved, in words: SPH and its Laplacian, or the grid's advection."""
+    return f"SPH {row.laplacian}" if row.method == "sph" else f"grid {row.advection}"
+
+
+def peclet_frame(table):
+    """One row per completed case: the scheme (``scheme_label``), n, Pe, max |error| at t_end (% of
+    Ti) and the solve and whole-case times: the moving scene's error against the Peclet number."""
+    names = ["case", "n", "method", "laplacian", "advection", "h_over_dx", "peclet", "status",
+             "max_abs_error", "solve_seconds", "case_seconds"]
+    frame = final_rows(table, names)
+    frame = frame[frame.status == "completed"].copy()
+    frame.insert(1, "scheme", [scheme_label(row) for row in frame.itertuples()])
+    return frame.drop(columns=["status"]).sort_values(["scheme", "n", "peclet"]).reset_index(drop=True)
+
+
+def error_vs_peclet(table, paths):
+    """``peclet_frame`` to its CSV (paths[0]), and drawn (paths[1]): max |error| at t_end against
+    Pe, one panel per n, one line per scheme; Pe = 0 (no flow) drawn at the axis' left end. Where
+    the lines cross, SPH's error (diffusion's alone) passes the grid schemes' (advection's)."""
+    frame = peclet_frame(table)
+    frame.to_csv(paths[0], index=False)
+    ns = sorted(frame.n.unique())
+    fig, axes = plt.subplots(1, len(ns), figsize=(4.2 * len(ns), 4.2), layout="constrained",
+                             sharey=True, squeeze=False)
+    flowing = frame[frame.peclet > 0]
+    left = flowing.peclet.min() / 3 if len(flowing) else 1.0
+    for ax, n in zip(axes[0], ns):
+        for k, (scheme, rows) in enumerate(frame[frame.n == n].groupby("scheme")):
+            pe = np.where(rows.peclet > 0, rows.peclet, left)
+            ax.plot(pe, rows.max_abs_error, marker="o", ms=4, color=f"C{k}", label=scheme)
+        ax.axvline(left * 1.7, color="0.6", lw=0.6, ls=":")
+        _log_scale(ax, "x")
+        _log_scale(ax, "y")
+        ax.set_title(f"n = {n} rows wall to wall")
+        ax.set_xlabel(f"Pe = gamma sigma0^2 / alpha (left of the dotted line: Pe = 0)")
+        ax.grid(alpha=0.3, which="both")
+    axes[0][0].set_ylabel("max |error| at t_end [% of Ti]")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=5, fontsize=8)
+    fig.suptitle("Heat carried by Couette flow: error against the Peclet number", fontsize=10)
+    _save(fig, paths[1])
+
+
 def _paper_view(table):
     """The grid point of the paper's comparison: n closest to 41, the first value of any other axis
     but h_over_dx and ghost."""
@@ -454,7 +498,8 @@ def _distinguishing(frame, axes):
 # The drawing function of each registered figure (sphstudy.figures).
 DRAW = {"fig3_error_vs_h": fig3_error_vs_h, "contours": contours, "timing": timing,
         "speed_vs_error": speed_vs_error, "stability_map": stability_map,
-        "lattice_factor": lattice_factor, "error_vs_time": error_vs_time}
+        "lattice_factor": lattice_factor, "error_vs_time": error_vs_time,
+        "error_vs_peclet": error_vs_peclet}
 
 
 def draw(figure, table, paths, cases_dir, refined=None):

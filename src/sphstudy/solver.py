@@ -1,4 +1,5 @@
-"""``solve`` and ``run_case``: one case from particles to its self-describing file content.
+"""``solve`` and ``run_case``: one case from particles to its self-describing file content (a scene
+whose material moves is solved by ``moving_solver``; what follows is the fixed scenes').
 
 Data flow: Case -> lattice and ghosts -> operator (built once) -> stability limits -> dt (given,
 or by its rule) -> integrator -> fields and errors. A dt above the exact stability limit is refused
@@ -11,15 +12,14 @@ import time
 
 import numpy as np
 
-from . import __version__, cost, neighbours, stability
+from . import cost, moving_solver, neighbours, stability
 from .accuracy import accurate_dt
-from .case import UNITS
 from .parameters import CaseError
 from .integrators import integrate, warm_up
 from .io import CaseData
 from .operator import METHODS
 from .progress import Progress
-from .provenance import git_commit, run_metadata, software_versions
+from .outcome import RunFailure, case_attributes, failure_record, provenance
 from .registry import implicit_integrators
 from .scenes import SCENES
 from .timestep import dt_from_limit
@@ -33,14 +33,6 @@ BAND_TOLERANCE = 1e-9
 # within its exact limit such a run is stopped only beyond this fraction of |Ti - Tb| (or when not
 # finite); above the limit (allow_unstable) the tight BAND_TOLERANCE holds, as for every symmetric one.
 NONSYMMETRIC_BAND_TOLERANCE = 10.0
-
-
-class RunFailure(Exception):
-    """A case refused before stepping or stopped as unstable; ``record`` is its failure record."""
-
-    def __init__(self, message, record):
-        super().__init__(message)
-        self.record = record
 
 
 def centre_indices(count):
@@ -83,6 +75,8 @@ def solve(case, progress=None):
         raise RunFailure(reason, failure_record({"title": f"sphstudy case {case.name()}",
                                                  **case_attributes(case), **provenance()}, "refused", reason))
     scene = SCENES[case.scene]
+    if scene.moving:
+        return moving_solver.solve(case, progress)
     lat, ghosts, op, build_seconds = build(case)
     limits = stability.analyse(op, lat, case)
     T0 = scene.initial(case, lat)
@@ -160,12 +154,6 @@ def solve(case, progress=None):
     return data
 
 
-def provenance():
-    """The versions, commit and run metadata every case file carries."""
-    return {"sphstudy_version": __version__, "sphstudy_commit": git_commit(), **software_versions(),
-            **run_metadata()}
-
-
 def _apply_dt_rule(case, scene, lat, op, u0, limits):
     """(the case with dt resolved, or None if its rule finds none; attributes recording the choice)."""
     if case.dt_rule == "auto":
@@ -184,12 +172,6 @@ def _refusal(case, limits):
             f"{limits['dt_limit_monaghan_cleary']:.6g} s); use dt <= {limits['dt_limit']:.4g} s "
             f"(dt = auto takes {case.dt_fraction:g} of the limit), an implicit integrator "
             f"({', '.join(implicit_integrators())}), or allow_unstable to run it anyway")
-
-
-def failure_record(attrs, status, reason, failed_step=0, failed_time=0.0):
-    """File content without fields, only the case's attributes and why it has no result."""
-    return CaseData({}, {}, {**attrs, "status": status, "reason": reason,
-                              "failed_step": int(failed_step), "failed_time": float(failed_time)})
 
 
 def _result(case, scene, lat, T0, states, attrs):
@@ -235,13 +217,3 @@ def _result(case, scene, lat, T0, states, attrs):
         },
         attrs,
     )
-
-
-def case_attributes(case):
-    """The case parameters as netCDF attributes (booleans as 0/1, times as an array)."""
-    attrs = {}
-    for name, value in case.parameters().items():
-        attrs[name] = int(value) if isinstance(value, bool) else (
-            np.array(value) if isinstance(value, tuple) else value)
-    attrs["units_of_parameters"] = ", ".join(f"{k}: {v}" for k, v in UNITS.items())
-    return attrs

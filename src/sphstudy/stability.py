@@ -25,7 +25,7 @@ def monaghan_cleary_limit(h, alpha):
     return 0.15 * h * h / alpha
 
 
-def _plane_wave_guess(A, x, y, dx, envelope, grid=12):
+def plane_wave_guess(A, x, y, dx, envelope, grid=12):
     """The plane wave cos(kx x) cos(ky y) (times the envelope) of lowest Rayleigh quotient on a grid
     of wave numbers up to pi / dx: a start close to the fastest mode, for any particle layout."""
     best, best_q = None, np.inf
@@ -78,7 +78,7 @@ def extreme_eigenvalues(A, x, y, dx, envelope):
     if A.shape[0] < _DENSE_BELOW:
         values = scipy.linalg.eigvalsh(A.toarray())
         return float(values[0]), float(values[-1])
-    fastest = lanczos_extreme(A, _plane_wave_guess(A, x, y, dx, envelope), "lowest")
+    fastest = lanczos_extreme(A, plane_wave_guess(A, x, y, dx, envelope), "lowest")
     slowest = lanczos_extreme(A, envelope, "highest")
     return fastest, slowest
 
@@ -103,7 +103,7 @@ def analyse(op, lat, case):
         limits = {f"dt_limit_{name}": dt_limit(name, lambda_max) for name in explicit}
     else:  # a complex spectrum: every dt lambda inside each scheme's region (nonsymmetric.py)
         values, slowest = nonsymmetric.extreme_eigenvalues(
-            A, _plane_wave_guess(A, x, y, lat.dx, envelope))
+            A, plane_wave_guess(A, x, y, lat.dx, envelope))
         lambda_max = float(np.abs(values).max())
         limits = {f"dt_limit_{name}": nonsymmetric.dt_limit(name, values) for name in explicit}
     return {

@@ -9,10 +9,11 @@ smoothing length that varies near them). The Case parameters a scene reads are l
 ``SCENES``; nothing outside its module names it.
 """
 from .convective_plate import ConvectivePlate
+from .couette import Couette
 from .disk import Disk
 from .plate import Plate
 
 # The first is the default scene.
-SCENES = {scene.name: scene for scene in (Plate(), ConvectivePlate(), Disk())}
+SCENES = {scene.name: scene for scene in (Plate(), ConvectivePlate(), Disk(), Couette())}
 # Parameters some scene reads and another may not (``Scene.uses``).
 SCENE_PARAMETERS = tuple(dict.fromkeys(name for scene in SCENES.values() for name in scene.uses))

@@ -22,6 +22,11 @@ class Scene:
 
     name = ""
     uses = ()  # Case parameters this scene reads, beyond those every scene reads
+    moving = False  # whether its material moves (the solver then rebuilds as it goes)
+
+    def spacing(self, case):
+        """Particle spacing dx (cm): the width over n - 1."""
+        return self.extent(case)[0] / (case.n - 1)
 
     def initial(self, case, lat):
         """Ti on the evolving particles, the wall temperature on the held ones (degree_Celsius)."""

@@ -1,0 +1,152 @@
+"""Heat carried by plane Couette flow: a Gaussian spot at Ti over Tb, sheared between two plates at
+y = 0 and y = gap that slide with the flow, u = (gamma (y - gap/2), 0), held at Tb; periodic in x.
+
+It verifies what the fixed scenes cannot: material that moves. Its exact solution stays a Gaussian
+(sheared and diffusing), so the error of advection and of diffusion on moving particles are both
+measured, across the Peclet number Pe = gamma sigma0^2 / alpha.
+
+Coordinates: y from the lower plate (the mid-plane at gap/2; ``c0y`` is measured from it), so the
+lattice is that of the plates: dx = gap / (n - 1), rows j = 0 .. n - 1 (the walls are rows 0 and
+n - 1), columns i = 0 .. Lx / dx - 1 (periodic, no duplicate column). The exact solution is the
+unbounded one (``couette_exact``); the walls' term it neglects is bounded by its largest value on
+the walls (the maximum principle), and a case where that exceeds WALL_TOLERANCE of Ti - Tb is
+refused.
+"""
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import couette_exact
+from ..integrators import INTEGRATORS
+from ..moving import ShearMotion
+from ..parameters import CaseError
+from .base import Scene
+
+# The largest wall term of the unbounded exact solution, in units of Ti - Tb, a case may have: a
+# tenth of the smallest error the study measures (about 1e-4 % of Ti - Tb).
+WALL_TOLERANCE = 1e-7
+
+
+@dataclass(frozen=True)
+class ChannelParticles:
+    """The moving particles of the channel: their motion, lattice labels and which evolve.
+
+    Particle p = (j + m) nx + i starts at lattice site (i, j): rows j = 0 and n - 1 are the plates,
+    held; m rows outside each plate (enough for a full kernel support) are held too and move rigidly
+    with their plate; rows 1 .. n - 2 evolve and move with the flow, exactly."""
+
+    motion: ShearMotion
+    nx: int
+    dx: float
+    row: np.ndarray  # lattice row j of each particle (-m .. n - 1 + m)
+    column: np.ndarray  # lattice column i (0 .. nx - 1) at t = 0
+    evolving: np.ndarray  # the particles of rows 1 .. n - 2, ascending
+
+    @property
+    def volume(self):
+        return self.dx * self.dx
+
+
+class Couette(Scene):
+    """Plane Couette flow between plates held at Tb, a Gaussian at Ti - Tb over Tb at t = 0."""
+
+    name = "couette"
+    uses = ("Tb", "gamma", "sigma0", "Lx", "gap", "c0x", "c0y")
+    moving = True
+
+    def extent(self, case):
+        return case.Lx, case.gap
+
+    def spacing(self, case):
+        """dx = gap / (n - 1): n counts the rows from wall to wall, walls included."""
+        return case.gap / (case.n - 1)
+
+    def columns(self, case):
+        """Columns of the periodic lattice, Lx / dx."""
+        return int(round(case.Lx / case.dx))
+
+    def particle_estimate(self, case):
+        return case.n * self.columns(case)
+
+    def check(self, case):
+        columns = case.Lx / case.dx
+        if abs(columns - round(columns)) > 1e-9 * columns or round(columns) < 5:
+            raise CaseError(f"<<Lx>> = {case.Lx!r} cm: must be a whole multiple (>= 5) of dx = "
+                            f"gap / (n - 1) = {case.dx!r} cm")
+        if not 0.0 <= case.c0x < case.Lx:
+            raise CaseError(f"<<c0x>> = {case.c0x!r} cm: must lie in [0, Lx = {case.Lx!r} cm)")
+        if not abs(case.c0y) < 0.5 * case.gap:
+            raise CaseError(f"<<c0y>> = {case.c0y!r} cm: must lie between the plates, in "
+                            f"(-gap/2, gap/2) = ({-0.5 * case.gap:g}, {0.5 * case.gap:g}) cm")
+        if case.jitter != 0.0 or case.h_wall_ratio != 1.0:
+            name = "jitter" if case.jitter != 0.0 else "h_wall_ratio"
+            raise CaseError(f"<<{name}>> = {getattr(case, name)!r}: the moving scene starts its "
+                            f"particles on the lattice with one h; leave {name} at its default")
+        if INTEGRATORS[case.integrator].tableau is None:
+            driven = ", ".join(name for name, record in INTEGRATORS.items() if record.tableau is not None)
+            raise CaseError(f"<<integrator>> = {case.integrator!r}: a moving scene steps with a "
+                            f"Runge-Kutta scheme, each stage at its own positions; choose one of {driven}")
+        if case.method == "fd" and case.advection != "comoving" and case.integrator != "ssp_rk3":
+            raise CaseError(f"<<integrator>> = {case.integrator!r} with <<advection={case.advection}>>: "
+                            "the schemes' CFL limits (and MUSCL's TVD property) are those of ssp_rk3; "
+                            "use <<integrator=ssp_rk3>>")
+        wall = couette_exact.wall_term(case.t_end, case.gamma, case.alpha, case.sigma0,
+                                       self.centre_height(case), case.Lx, case.gap)
+        if not wall <= WALL_TOLERANCE:
+            raise CaseError(
+                f"<<c0y>> = {case.c0y!r} cm: the Gaussian reaches the plates ({wall:.3g} of Ti - Tb "
+                f"on a wall by t_end = {case.t_end!r} s, over {WALL_TOLERANCE:g}), where the exact "
+                f"solution, which has no walls, no longer holds; move it from the walls, or lower "
+                f"alpha or t_end")
+
+    def particles(self, case, reach):
+        """The moving particles, with ceil(reach / dx) held rows outside each plate (reach 0: none,
+        the plates' rows end the kernel's support)."""
+        nx, n, dx = self.columns(case), case.n, case.dx
+        m = int(math.ceil(reach / dx - 1e-9))
+        row = np.repeat(np.arange(-m, n + m), nx)
+        column = np.tile(np.arange(nx), n + 2 * m)
+        y0 = row * dx
+        plate = self.velocity(case, [0.0, case.gap])
+        u = np.where(row < 0, plate[0], np.where(row > n - 1, plate[1], self.velocity(case, y0)))
+        motion = ShearMotion(x0=column * dx, y0=y0, u=u, Lx=float(case.Lx))
+        return ChannelParticles(motion=motion, nx=nx, dx=dx, row=row, column=column,
+                                evolving=np.flatnonzero((row >= 1) & (row <= n - 2)))
+
+    def centre_height(self, case):
+        """y (cm, from the lower plate) of the Gaussian's centre."""
+        return 0.5 * case.gap + case.c0y
+
+    def velocity(self, case, y):
+        """The flow's x velocity (cm s-1) at heights y (cm)."""
+        return case.gamma * (np.asarray(y, dtype=float) - 0.5 * case.gap)
+
+    def held_temperature(self, case):
+        return case.Tb
+
+    def exact(self, case, x, y, t):
+        """T (degree_Celsius) of the unbounded solution, its periodic images in x summed."""
+        shape = couette_exact.temperature(x, y, t, case.gamma, case.alpha, case.sigma0, 1.0, case.c0x,
+                                          self.centre_height(case), case.Lx, case.gap)
+        return case.Tb + (case.Ti - case.Tb) * shape
+
+    def initial(self, case, x, y):
+        """T at t = 0 at the points (x, y) (cm)."""
+        return self.exact(case, x, y, 0.0)
+
+    def shortest_time(self, case):
+        return 0.0
+
+    def slowest_rate(self, case):
+        """The decay of the diffusion alone on the channel (s^-1), the slowest wall mode
+        sin(pi y / gap): a moving scene has no fixed operator whose slowest mode it checks."""
+        return -case.alpha * (math.pi / case.gap) ** 2
+
+    def envelope(self, case, x, y):
+        """The slowest wall mode at the points: the start of the stability analysis' search."""
+        return np.sin(math.pi * np.asarray(y, dtype=float) / case.gap) + 0.0 * np.asarray(x, dtype=float)
+
+    def peclet(self, case):
+        """Pe = gamma sigma0^2 / alpha."""
+        return couette_exact.peclet(case.gamma, case.sigma0, case.alpha)
