@@ -12,7 +12,7 @@ import time
 import numpy as np
 
 from . import __version__, neighbours, stability
-from .accuracy import accurate_dt
+from .accurate_step import accurate_dt
 from .case import UNITS
 from .integrators import integrate, warm_up
 from .io import CaseData

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from sphstudy import Case, CaseError, solve
-from sphstudy.accuracy import candidates, semi_discrete
+from sphstudy.accurate_step import candidates, semi_discrete
 from sphstudy.cli import case_from_args, parser
 from sphstudy.integrators import integrate
 from sphstudy.solver import RunFailure, build
