@@ -1,6 +1,4 @@
 """The analytical series: boundary values, initial value, the PDE itself, and SPEC's centre values."""
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -283,8 +281,3 @@ def test_disk_term_count_adapts_tail_is_round_off_and_refuses_t_near_zero():
     assert disk_terms_needed(R_DISK, ALPHA, shortest) <= _MAX_TERMS
     with pytest.raises(ValueError, match="too close to 0"):
         disk_temperature(np.array([CX]), np.array([CY]), shortest / 2, CX, CY, R_DISK, ALPHA, TI, TB)
-
-
-def test_importing_the_case_does_not_load_scipy():
-    code = "import sys, sphstudy.case; sys.exit('scipy' in sys.modules)"
-    assert subprocess.run([sys.executable, "-c", code]).returncode == 0

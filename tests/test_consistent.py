@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from sphstudy import Case, CaseError, run_case, stability
+from sphstudy.integrators import INTEGRATORS
 from sphstudy.kernels import KERNELS
 from sphstudy.operator import assemble, assemble_full, sph_pairs
 from sphstudy.particles import dirichlet, wall_images, lattice, no_ghosts
@@ -140,7 +141,7 @@ def test_too_few_neighbours_is_refused():
         build(Case(n=11, h_over_dx=0.6, laplacian="consistent"))
 
 
-EXPLICIT = ["euler", "leapfrog", "rk4"]
+EXPLICIT = [name for name, record in INTEGRATORS.items() if not record.implicit]
 
 
 @pytest.mark.parametrize("name", EXPLICIT)

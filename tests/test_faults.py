@@ -64,15 +64,16 @@ def test_overflowing_temperatures_are_refused_before_running(tmp_path):
 
 # --- chunked stepping -----------------------------------------------------------------------------
 
-@pytest.mark.parametrize("name", ["euler", "leapfrog", "rk4"])
-@pytest.mark.parametrize("dt", [0.01, 0.9])  # stable; unstable (limit 0.57 s): stopped
+@pytest.mark.parametrize("name", [name for name, record in integrators.INTEGRATORS.items()
+                                  if not record.implicit])
+@pytest.mark.parametrize("dt", [0.01, 0.9])  # stable; unstable (Euler's limit 0.57 s, RK4's 0.79 s): stopped
 def test_chunks_give_the_single_loop_bit_for_bit(name, dt, monkeypatch):
     op = build(Case(n=11))[2]
     u0 = np.full(op.A.shape[0], 100.0)
     out_steps = [5, 13, 100]  # an output inside a chunk, one at a chunk's end (14 = 2 x 7), the end
 
     def run(steps_per_chunk):
-        products = 4 if name == "rk4" else 1
+        products = integrators.INTEGRATORS[name].rhs_per_step
         monkeypatch.setattr(integrators, "CHUNK_WORK", steps_per_chunk * u0.size * products)
         seen = []
         result = integrate(name, op, u0, dt, out_steps, (0.0, 100.0), 1e-7, seen.append)

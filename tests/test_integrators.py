@@ -1,12 +1,23 @@
-"""Each integrator against the exact solution of the linear ODE, at the order its record states."""
+"""The integrator records against independent facts: each scheme's order on the linear ODE, its
+stability interval where |R(z)| = 1, its amplification off the real axis."""
+import math
+import re
+from fractions import Fraction
+from pathlib import Path
+
 import numpy as np
 import pytest
 import scipy.sparse.linalg as spla
 
-from sphstudy import Case
-from sphstudy.integrators import integrate
-from sphstudy.registry import INTEGRATORS
+import sphstudy
+from sphstudy import Case, batch
+from sphstudy.integrators import (INTEGRATORS, Amplification, Integrator, Tableau, _euler,
+                                  _euler_start, implicit_integrators, integrate)
+from sphstudy.jit_cache import JITTED_MODULES
 from sphstudy.solver import build
+
+EXPLICIT = [name for name, record in INTEGRATORS.items() if not record.implicit]
+RUNGE_KUTTA = [name for name, record in INTEGRATORS.items() if record.tableau is not None]
 
 
 @pytest.fixture(scope="module")
@@ -38,3 +49,98 @@ def test_snapshots_at_requested_steps(system):
     alone = integrate("leapfrog", op, u0, 0.01, [30]).states
     np.testing.assert_array_equal(both[0], alone[0])
     assert not np.array_equal(both[0], both[1])
+
+
+# --- the records ---------------------------------------------------------------------------------
+
+def independent_radius(name, z):
+    """Spectral radius of each scheme's step on du/dt = lambda u, z = dt lambda, written here from
+    the schemes' definitions (not from the records): the Taylor polynomial of exp for an s-stage
+    Runge-Kutta scheme of order s <= 4, the leapfrog's 2 x 2 step matrix by numpy's eigvals."""
+    if name == "leapfrog":
+        return np.array([np.abs(np.linalg.eigvals([[w / 2, 1], [w * w / 2, 1 + w]])).max()
+                         for w in np.atleast_1d(z)])
+    order = {"euler": 1, "rk4": 4}[name]
+    return np.abs(sum(np.asarray(z, complex) ** k / math.factorial(k) for k in range(order + 1)))
+
+
+def test_every_explicit_scheme_is_checked_here():
+    assert set(EXPLICIT) == {"euler", "leapfrog", "rk4"}
+
+
+@pytest.mark.parametrize("name", EXPLICIT)
+def test_interval_is_where_the_amplification_reaches_one(name):
+    """|R(-c)| = 1, |R| < 1 on (-c, 0) and > 1 just beyond -c, with the radius written independently."""
+    c = INTEGRATORS[name].interval
+    assert independent_radius(name, -c)[()] == pytest.approx(1.0, abs=1e-9)
+    assert np.all(independent_radius(name, np.linspace(-c + 1e-6, -1e-6, 1000)) < 1)
+    assert np.all(independent_radius(name, -c * (1 + 1e-6)) > 1)
+
+
+def test_stated_intervals():
+    """Euler 2, the leapfrog 1 (half Euler's), RK4 2.7853."""
+    expected = {"euler": 2.0, "leapfrog": 1.0, "rk4": 2.7852935634}
+    assert {name: INTEGRATORS[name].interval for name in EXPLICIT} == pytest.approx(expected, abs=1e-9)
+
+
+@pytest.mark.parametrize("name", EXPLICIT)
+def test_amplification_is_the_schemes_off_the_real_axis(name):
+    """The radius the complex-plane limits search (nonsymmetric.py) is the scheme's, at complex z."""
+    rng = np.random.default_rng(3)
+    z = rng.uniform(-3, 0.5, 200) + 1j * rng.uniform(-3, 3, 200)
+    np.testing.assert_allclose(INTEGRATORS[name].amplification.radius(z), independent_radius(name, z),
+                               rtol=1e-12)
+
+
+@pytest.mark.parametrize("name", RUNGE_KUTTA)
+def test_tableau_nodes_and_stability_polynomial(name):
+    """The nodes are the schemes' stage times; R's coefficients are 1/k! up to the order (exactly:
+    the tableau's entries are fractions)."""
+    record = INTEGRATORS[name]
+    polynomial = record.tableau.stability_polynomial()
+    assert polynomial[: record.order + 1] == tuple(Fraction(1, math.factorial(k))
+                                                   for k in range(record.order + 1))
+    nodes = {"euler": (0,), "rk4": (0, Fraction(1, 2), Fraction(1, 2), 1)}
+    assert record.tableau.c == nodes[name]
+
+
+def test_implicit_integrators_have_no_stability_limit():
+    for record in INTEGRATORS.values():
+        assert math.isinf(record.interval) == record.implicit
+    assert implicit_integrators() == ["crank_nicolson", "backward_euler"]
+
+
+def test_a_record_refuses_what_it_cannot_be():
+    with pytest.raises(ValueError, match="tableau or an amplification"):
+        Integrator("heun", order=2, rhs_per_step=2, loop=_euler, start=_euler_start)
+    with pytest.raises(ValueError, match="theta"):
+        Integrator("trapezoid", order=2, rhs_per_step=3, theta=0.3)
+    with pytest.raises(ValueError, match="do not give both"):
+        Integrator("euler2", order=1, rhs_per_step=1, tableau=Tableau(((),), (1,)),
+                   amplification=Amplification.of((1, 1)), loop=_euler, start=_euler_start)
+    with pytest.raises(ValueError, match="stages"):
+        Integrator("euler3", order=1, rhs_per_step=2, tableau=Tableau(((),), (1,)),
+                   loop=_euler, start=_euler_start)
+    with pytest.raises(ValueError, match="sum to 1"):
+        Tableau(((), (1,)), ("1/2", "1/3"))
+    # R(z) = 1 - z grows from the start on the negative real axis: no stability interval.
+    with pytest.raises(ValueError, match="stability interval"):
+        Integrator("backwards", order=1, rhs_per_step=1, amplification=Amplification.of((1, -1)),
+                   loop=_euler, start=_euler_start)
+
+
+def test_cost_model_counts_right_hand_sides_per_step():
+    """Stepping RK4 costs four Euler steps: four right-hand sides each (the fixed costs cancel)."""
+    def stepping(integrator):
+        one, two = (batch.estimated_seconds(Case(integrator=integrator, dt=0.01, t_end=t))
+                    for t in (4.0, 8.0))
+        return two - one
+
+    assert stepping("rk4") == pytest.approx(4 * stepping("euler"))
+
+
+def test_every_jitted_module_keys_the_numba_cache():
+    """jit_cache.JITTED_MODULES is exactly the package's modules that compile with numba."""
+    package = Path(sphstudy.__file__).parent
+    jitted = {path.name for path in package.glob("*.py") if re.search(r"^@njit", path.read_text(), re.M)}
+    assert set(JITTED_MODULES) == jitted

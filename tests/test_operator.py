@@ -117,3 +117,29 @@ def test_lanczos_extremes_match_dense_eigenvalues(h_over_dx):
     start = np.random.default_rng(3).standard_normal(A.shape[0])
     assert lanczos_extreme(A, start, "lowest", max_steps=400) == pytest.approx(exact[0], rel=1e-6)
     assert lanczos_extreme(A, start, "highest", max_steps=400) == pytest.approx(exact[-1], rel=1e-6)
+
+
+@pytest.mark.parametrize("name, value", [("h_over_dx", 1.5), ("ghost", True), ("jitter", 0.1)])
+def test_a_method_refuses_the_parameters_it_does_not_declare(name, value):
+    """FD lists no kernel parameters: a value other than its fixed one (or the default) is refused."""
+    from sphstudy import Case, CaseError
+    from sphstudy.operator import METHODS
+
+    assert name in METHODS["sph"].uses and name not in METHODS["fd"].uses
+    Case(method="sph", **{name: value})
+    with pytest.raises(CaseError, match=rf"^{name}\b.*only used with method: sph"):
+        Case(method="fd", **{"ghost": False, name: value})
+
+
+@pytest.mark.parametrize("method, settings", [("sph", {"ghost": True}), ("sph", {"ghost": False}),
+                                              ("fd", {"ghost": False})])
+def test_each_method_record_builds_its_operator_and_estimates_its_neighbours(method, settings):
+    """A record's ``build`` gives the interior operator; its neighbour estimate (the memory
+    estimate's) is the mean interior neighbour count within 10 % (fewer next to walls without ghosts)."""
+    from sphstudy import Case
+    from sphstudy.operator import METHODS, Operator
+
+    case = Case(method=method, n=21, **settings)
+    lat, op, ghosts = METHODS[method].build(case)
+    assert isinstance(op, Operator) and op.A.shape == (lat.interior.size,) * 2
+    assert op.neighbours.mean() == pytest.approx(case.neighbours_estimate, rel=0.1)

@@ -10,14 +10,14 @@ from hypothesis import given, settings, strategies as st
 
 from sphstudy import Case, CaseError, run_case, stability
 from sphstudy.cli import FAILED, case_from_args, parser
-from sphstudy.integrators import integrate
+from sphstudy.integrators import INTEGRATORS, integrate
 from sphstudy.kernels import KERNELS
 from sphstudy.operator import Operator
 from sphstudy.particles import lattice
 from sphstudy.solver import RunFailure, build
 from sphstudy import spmv
 
-EXPLICIT = ["euler", "leapfrog", "rk4"]
+EXPLICIT = [name for name, record in INTEGRATORS.items() if not record.implicit]
 
 
 def scalar_operator(lam):

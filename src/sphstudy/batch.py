@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 
 from .case import CaseError, case_from_name
-from .registry import INTEGRATORS
+from .integrators import INTEGRATORS
 
 # Default estimated work per batch (s): several process start-ups' worth, so start-up stays a
 # small part of a batch, while a default study still has a batch for each of two cores.

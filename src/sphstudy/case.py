@@ -17,9 +17,10 @@ from fractions import Fraction
 
 import numpy as np
 
+from .integrators import INTEGRATORS, implicit_integrators
 from .kernels import KERNELS
 from .laplacians import LAPLACIANS
-from .registry import INTEGRATORS, METHODS, implicit_integrators
+from .operator import METHODS
 from .scenes import SCENE_PARAMETERS, SCENES
 
 # The paper's output times (s); with times=None a case reports those up to t_end, and t_end.

@@ -2,10 +2,11 @@
 
 The consistent Laplacian's A is not symmetric: its eigenvalues lambda may be complex (in
 conjugate pairs). Each explicit scheme applied to du/dt = lambda u multiplies u (or its state) by
-an amplification of spectral radius rho(z), z = dt lambda; it is stable iff rho(dt lambda) <= 1 for
-every eigenvalue. ``dt_limit`` is the largest dt with that, found along each eigenvalue's ray
-z = s lambda / |lambda| (first exit from the region, bisected to round-off); on the negative real
-axis it reproduces the symmetric limits c / |lambda| (stability.STABILITY_INTERVAL).
+an amplification of spectral radius rho(z), z = dt lambda (its record's ``amplification``,
+``integrators``); it is stable iff rho(dt lambda) <= 1 for every eigenvalue. ``dt_limit`` is the
+largest dt with that, found along each eigenvalue's ray z = s lambda / |lambda| (first exit from
+the region, bisected to round-off); on the negative real axis it reproduces the symmetric limits
+c / |lambda| (c: the record's ``interval``, derived from the same amplification).
 
 Below _DENSE_BELOW unknowns every eigenvalue is used (exact). Above, the limit is taken over the
 _FAST_COUNT Ritz values of largest modulus (Arnoldi): exact if the binding eigenvalue is among them,
@@ -16,26 +17,12 @@ against the dense answer). Eigenvalues in s^-1, limits in s.
 import numpy as np
 import scipy.linalg
 
+from .integrators import INTEGRATORS
+
 # Below this many unknowns the dense eigenvalues are quicker and always complete.
 _DENSE_BELOW = 600
 # Eigenvalues of largest modulus ARPACK finds for the limits of a large operator.
 _FAST_COUNT = 12
-
-
-def _leapfrog_radius(z):
-    """Spectral radius of the leapfrog's step matrix [[z/2, 1], [z^2/2, 1 + z]] (stability.py): the
-    larger |root| of mu^2 - (1 + 3z/2) mu + z/2."""
-    p = 1.0 + 1.5 * z
-    d = np.sqrt(p * p - 2.0 * z + 0j)
-    return 0.5 * np.maximum(np.abs(p + d), np.abs(p - d))
-
-
-# Spectral radius rho(z) of each explicit scheme's step for du/dt = lambda u, z = dt lambda.
-AMPLIFICATION = {
-    "euler": lambda z: np.abs(1.0 + z),
-    "leapfrog": _leapfrog_radius,
-    "rk4": lambda z: np.abs(1.0 + z + z**2 / 2 + z**3 / 6 + z**4 / 24),
-}
 
 
 def ray_limits(integrator, eigenvalues, reach=4.0, samples=4000, bisections=60):
@@ -43,7 +30,7 @@ def ray_limits(integrator, eigenvalues, reach=4.0, samples=4000, bisections=60):
     it grows from the start): the ray sampled geometrically in |z| in (0, reach], the first sample
     outside the region bisected against the last inside. Every region here lies within |z| < 4."""
     lam = np.asarray(eigenvalues, complex)
-    rho = AMPLIFICATION[integrator]
+    rho = INTEGRATORS[integrator].amplification.radius
     direction = lam / np.abs(lam)
     s = reach * np.geomspace(1e-9, 1.0, samples)
     outside = rho(s[None, :] * direction[:, None]) > 1.0 + 1e-12

@@ -2,8 +2,10 @@
 
 For the interior particles, dT/dt = f(T) = A @ T_interior + b (SPEC "Laplacian"), where the edge
 particles (held at the wall temperature) and the ghosts (linear in the real temperatures) are
-folded into A and b. Units: A in s^-1, b in degree_Celsius s^-1.
+folded into A and b. Units: A in s^-1, b in degree_Celsius s^-1. ``METHODS`` holds one ``Method``
+record per spatial method (SPH, and the finite-difference reference) with the function that builds it.
 """
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -14,7 +16,6 @@ from .kernels import KERNELS
 from .laplacians import LAPLACIANS
 from .neighbours import pairs_within
 from .particles import no_ghosts
-from .registry import METHODS as _RECORDS
 from .scenes import SCENES
 from .smoothing import smoothing_lengths
 
@@ -125,6 +126,29 @@ def fd_method(case):
     return lat, restrict(lat, *fold(lat, ghosts, *pairs), scene.held_temperature(case)), ghosts
 
 
-# Spatial methods: name -> case -> (lattice, operator, ghosts); each ``registry.Method`` record
-# named ``<name>`` is built by ``<name>_method`` here.
-METHODS = {name: globals()[f"{name}_method"] for name in _RECORDS}
+@dataclass(frozen=True)
+class Method:
+    """A spatial method: its ``build`` (case -> (lattice, operator, ghosts)), the method-specific
+    Case parameters it ``uses``, the values it fixes for the others (``fixes``; the rest keep their
+    defaults), those its file names always show after n and its name (``head``), and the neighbours
+    of an interior particle (a function of the case, for the memory estimate)."""
+
+    name: str
+    build: object
+    uses: tuple
+    neighbours: object
+    fixes: dict = field(default_factory=dict)
+    head: tuple = ()
+
+
+METHODS = {record.name: record for record in (
+    # SPH's neighbours: the lattice sites within the kernel's support, pi s^2 / dx^2, at the
+    # largest h (with h_wall_ratio != 1 the smoothing length varies: smoothing.py).
+    Method("sph", build=sph_method,
+           uses=("h_over_dx", "h_wall_ratio", "ghost", "kernel", "laplacian", "jitter"),
+           neighbours=lambda case: math.pi * (KERNELS[case.kernel].support(case.h_range[1])
+                                              / case.dx) ** 2,
+           head=("h_over_dx", "ghost")),
+    # The five-point finite-difference reference: no kernel, so no h and no ghost particles.
+    Method("fd", build=fd_method, uses=(), neighbours=lambda case: 4.0, fixes={"ghost": False}),
+)}

@@ -14,12 +14,11 @@ import numpy as np
 from . import __version__, neighbours, stability
 from .accurate_step import accurate_dt
 from .case import UNITS
-from .integrators import integrate, warm_up
+from .integrators import implicit_integrators, integrate, warm_up
 from .io import CaseData
 from .operator import METHODS
 from .progress import Progress
 from .provenance import git_commit, run_metadata, software_versions
-from .registry import implicit_integrators
 from .scenes import SCENES
 
 # A step leaving [min(Ti, Tb), max(Ti, Tb)] by more than this fraction of |Ti - Tb| violates the
@@ -51,7 +50,7 @@ def build(case):
     the seconds excluding the one-off load of the compiled neighbour search."""
     neighbours.warm_up()
     start = time.perf_counter()
-    lat, op, ghosts = METHODS[case.method](case)
+    lat, op, ghosts = METHODS[case.method].build(case)
     return lat, ghosts, op, time.perf_counter() - start
 
 

@@ -13,7 +13,7 @@ import numpy as np
 import scipy.linalg
 
 from . import nonsymmetric
-from .registry import INTEGRATORS
+from .integrators import INTEGRATORS
 from .scenes import SCENES
 
 # Below this many unknowns a dense eigensolver is quicker and always converges.
@@ -85,7 +85,7 @@ def extreme_eigenvalues(A, x, y, dx, envelope):
 
 def dt_limit(integrator, lambda_max):
     """Largest stable dt (s) of ``integrator`` for spectral radius lambda_max (s^-1): its stability
-    interval (``registry.Integrator.interval``) over lambda_max; inf if implicit."""
+    interval (``integrators.Integrator.interval``) over lambda_max; inf if implicit."""
     return INTEGRATORS[integrator].interval / lambda_max
 
 
