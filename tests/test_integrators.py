@@ -60,12 +60,12 @@ def independent_radius(name, z):
     if name == "leapfrog":
         return np.array([np.abs(np.linalg.eigvals([[w / 2, 1], [w * w / 2, 1 + w]])).max()
                          for w in np.atleast_1d(z)])
-    order = {"euler": 1, "rk4": 4}[name]
+    order = {"euler": 1, "ssp_rk3": 3, "rk4": 4}[name]
     return np.abs(sum(np.asarray(z, complex) ** k / math.factorial(k) for k in range(order + 1)))
 
 
 def test_every_explicit_scheme_is_checked_here():
-    assert set(EXPLICIT) == {"euler", "leapfrog", "rk4"}
+    assert set(EXPLICIT) == {"euler", "leapfrog", "ssp_rk3", "rk4"}
 
 
 @pytest.mark.parametrize("name", EXPLICIT)
@@ -78,8 +78,8 @@ def test_interval_is_where_the_amplification_reaches_one(name):
 
 
 def test_stated_intervals():
-    """Euler 2, the leapfrog 1 (half Euler's), RK4 2.7853."""
-    expected = {"euler": 2.0, "leapfrog": 1.0, "rk4": 2.7852935634}
+    """Euler 2, the leapfrog 1 (half Euler's), SSP-RK3 2.5127, RK4 2.7853."""
+    expected = {"euler": 2.0, "leapfrog": 1.0, "ssp_rk3": 2.5127453266, "rk4": 2.7852935634}
     assert {name: INTEGRATORS[name].interval for name in EXPLICIT} == pytest.approx(expected, abs=1e-9)
 
 
@@ -100,7 +100,7 @@ def test_tableau_nodes_and_stability_polynomial(name):
     polynomial = record.tableau.stability_polynomial()
     assert polynomial[: record.order + 1] == tuple(Fraction(1, math.factorial(k))
                                                    for k in range(record.order + 1))
-    nodes = {"euler": (0,), "rk4": (0, Fraction(1, 2), Fraction(1, 2), 1)}
+    nodes = {"euler": (0,), "ssp_rk3": (0, 1, Fraction(1, 2)), "rk4": (0, Fraction(1, 2), Fraction(1, 2), 1)}
     assert record.tableau.c == nodes[name]
 
 
@@ -130,13 +130,15 @@ def test_a_record_refuses_what_it_cannot_be():
 
 
 def test_cost_model_counts_right_hand_sides_per_step():
-    """Stepping RK4 costs four Euler steps: four right-hand sides each (the fixed costs cancel)."""
+    """Stepping RK4 costs four Euler steps and SSP-RK3 three: a right-hand side each stage (the fixed
+    costs cancel)."""
     def stepping(integrator):
         one, two = (batch.estimated_seconds(Case(integrator=integrator, dt=0.01, t_end=t))
                     for t in (4.0, 8.0))
         return two - one
 
     assert stepping("rk4") == pytest.approx(4 * stepping("euler"))
+    assert stepping("ssp_rk3") == pytest.approx(3 * stepping("euler"))
 
 
 def test_every_jitted_module_keys_the_numba_cache():

@@ -348,6 +348,35 @@ def _rk4(parts, b, u, k1, k2, k3, k4, stage, dt, out_steps, first, last, snapsho
     return k_out, worst, 0
 
 
+@njit(cache=True)
+def _ssp_rk3_start(parts, b, u0, dt):
+    """SSP-RK3's state: u and the work arrays f and stage."""
+    n = u0.size
+    return u0.copy(), np.empty(n), np.empty(n)
+
+
+@njit(cache=True)
+def _ssp_rk3(parts, b, u, f, stage, dt, out_steps, first, last, snapshots, k_out, lo, hi, tolerance,
+             worst):
+    """Shu and Osher's three-stage strong-stability-preserving Runge-Kutta, in its convex form:
+    u1 = u + dt f(u); u2 = 3/4 u + 1/4 (u1 + dt f(u1)); u^{k+1} = 1/3 u + 2/3 (u2 + dt f(u2))."""
+    n = u.size
+    for step in range(first, last + 1):
+        apply(parts, b, u, f)
+        for i in range(n):
+            stage[i] = u[i] + dt * f[i]
+        apply(parts, b, stage, f)
+        for i in range(n):
+            stage[i] = 0.75 * u[i] + 0.25 * (stage[i] + dt * f[i])
+        apply(parts, b, stage, f)
+        for i in range(n):
+            u[i] = u[i] / 3.0 + 2.0 / 3.0 * (stage[i] + dt * f[i])
+        k_out, worst, stopped = _observe(u, step, out_steps, snapshots, k_out, lo, hi, tolerance, worst)
+        if stopped:
+            return k_out, worst, step
+    return k_out, worst, 0
+
+
 def _explicit(record, op, u0, dt, out_steps, lo, hi, tolerance, progress):
     """An explicit integrator: the record's compiled loop called on chunks of CHUNK_WORK particle
     updates, carrying its state (from the record's ``start``), the snapshots taken and the worst
@@ -400,7 +429,7 @@ def _implicit(record, op, u0, dt, out_steps, lo, hi, tolerance, progress):
     return Integration(snapshots, 0, worst)
 
 
-# The integrators. Euler and RK4 are Runge-Kutta schemes: their amplification is their
+# The integrators. Euler, RK4 and SSP-RK3 are Runge-Kutta schemes: their amplification is their
 # tableau's stability polynomial (1 + z, and sum z^k / k! up to k = 4 and 3).
 INTEGRATORS = {record.name: record for record in (
     Integrator("euler", order=1, rhs_per_step=1, tableau=Tableau(a=((),), b=(1,)),
@@ -415,6 +444,10 @@ INTEGRATORS = {record.name: record for record in (
                tableau=Tableau(a=((), ("1/2",), (0, "1/2"), (0, 0, 1)),
                                b=("1/6", "1/3", "1/3", "1/6")),
                loop=_rk4, start=_rk4_start),
+    # Shu and Osher's SSP-RK3 (convex combinations of Euler steps; the loop steps in that form).
+    Integrator("ssp_rk3", order=3, rhs_per_step=3,
+               tableau=Tableau(a=((), (1,), ("1/4", "1/4")), b=("1/6", "1/6", "2/3")),
+               loop=_ssp_rk3, start=_ssp_rk3_start),
     # Implicit: one sparse product and a forward and a back substitution per step.
     Integrator("crank_nicolson", order=2, rhs_per_step=3, theta=0.5),
     Integrator("backward_euler", order=1, rhs_per_step=3, theta=1.0),
