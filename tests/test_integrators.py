@@ -1,5 +1,6 @@
 """The integrator records against independent facts: each scheme's order on the linear ODE, its
-stability interval where |R(z)| = 1, its amplification off the real axis."""
+stability interval where |R(z)| = 1, its tableau against its compiled loop, and the driver of a
+time-dependent right-hand side."""
 import math
 import re
 from fractions import Fraction
@@ -7,13 +8,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 import sphstudy
-from sphstudy import Case, batch
+from sphstudy import Case, batch, spmv
 from sphstudy.integrators import (INTEGRATORS, Amplification, Integrator, Tableau, _euler,
-                                  _euler_start, implicit_integrators, integrate)
+                                  _euler_start, implicit_integrators, integrate, runge_kutta)
 from sphstudy.jit_cache import JITTED_MODULES
+from sphstudy.operator import Operator
 from sphstudy.solver import build
 
 EXPLICIT = [name for name, record in INTEGRATORS.items() if not record.implicit]
@@ -146,3 +149,77 @@ def test_every_jitted_module_keys_the_numba_cache():
     package = Path(sphstudy.__file__).parent
     jitted = {path.name for path in package.glob("*.py") if re.search(r"^@njit", path.read_text(), re.M)}
     assert set(JITTED_MODULES) == jitted
+
+
+# --- runge_kutta: a right-hand side that depends on time -------------------------------------------
+
+def fixed(op):
+    """f(t, u, out) = A u + b of a fixed operator, through the compiled loops' own product."""
+    return lambda t, u, out: spmv.apply(op.parts, op.b, u, out)
+
+
+@pytest.mark.parametrize("name", RUNGE_KUTTA)
+def test_driver_reproduces_the_compiled_loop_on_a_fixed_operator(name, system):
+    op, u0, _ = system
+    steps = [7, 40, 100]
+    loop = integrate(name, op, u0, 0.01, steps)
+    driven = runge_kutta(name, fixed(op), u0, 0.0, 0.01, steps)
+    np.testing.assert_allclose(driven.states, loop.states, rtol=1e-13, atol=1e-12)
+    assert driven.failed_step == loop.failed_step == 0
+    assert driven.overshoot == pytest.approx(loop.overshoot, abs=1e-12)
+
+
+def rotating(t, u, out):
+    """du0/dt = -(1 + t) u0 and (u1, u2) rotating at angular speed 1 + t."""
+    rate = 1.0 + t
+    out[0] = -rate * u[0]
+    out[1] = -rate * u[2]
+    out[2] = rate * u[1]
+
+
+def rotating_exact(t0, t):
+    angle = (t - t0) + (t * t - t0 * t0) / 2
+    return np.array([np.exp(-angle), np.cos(angle), np.sin(angle)])
+
+
+@pytest.mark.parametrize("name", RUNGE_KUTTA)
+def test_driver_converges_at_the_records_order_on_a_time_dependent_ode(name):
+    """From t0 = 0.5 to 1.5: the stages must be taken at their own times to keep the order."""
+    t0 = 0.5
+    errors = []
+    for steps in (10, 20, 40):
+        u = runge_kutta(name, rotating, np.array([1.0, 1.0, 0.0]), t0, 1.0 / steps, [steps]).states[-1]
+        errors.append(np.abs(u - rotating_exact(t0, t0 + 1.0)).max())
+    observed = np.log2(errors[1] / errors[2])
+    assert observed == pytest.approx(INTEGRATORS[name].order, abs=0.2), errors
+
+
+@pytest.mark.parametrize("name", ["leapfrog", "crank_nicolson", "backward_euler"])
+def test_driver_refuses_a_scheme_without_tableau(name):
+    with pytest.raises(ValueError, match=rf"{name} has no Butcher tableau.*drives euler, rk4, ssp_rk3"):
+        runge_kutta(name, rotating, np.ones(3), 0.0, 0.1, [1])
+
+
+def scalar_operator(lam):
+    A = sp.csr_matrix(np.array([[lam]]))
+    return Operator(A=A, b=np.zeros(1), neighbours=np.zeros(1, int), parts=spmv.plan(A))
+
+
+@pytest.mark.parametrize("name", RUNGE_KUTTA)
+def test_driver_stops_where_the_compiled_loop_does(name):
+    """Above the limit the band check (every CHECK_EVERY steps and at outputs) stops both at the
+    same step with the same snapshots; progress is reported after every step done."""
+    lam = -50.0
+    op = scalar_operator(lam)
+    dt = 1.1 * INTEGRATORS[name].interval / abs(lam)  # |u| grows 1.2 to 1.5 times a step
+    steps = [3, 50, 400]
+    loop = integrate(name, op, np.full(1, 0.01), dt, steps, (-1.0, 1.0), 1e-3)
+    seen = []
+    driven = runge_kutta(name, fixed(op), np.full(1, 0.01), 0.0, dt, steps, (-1.0, 1.0), 1e-3,
+                         seen.append)
+    assert 3 < loop.failed_step < 400 and driven.failed_step == loop.failed_step
+    assert len(driven.states) == 1 + (driven.failed_step > 50)
+    assert driven.failed_step % 8 == 0 or driven.failed_step in steps
+    np.testing.assert_allclose(driven.states, loop.states, rtol=1e-12)
+    assert driven.overshoot == pytest.approx(loop.overshoot, rel=1e-9)
+    assert seen == list(range(1, driven.failed_step))

@@ -10,7 +10,8 @@ compiled loop and start function.
 For the linear system du/dt = A u + b of a fixed operator, the explicit schemes are numba loops
 around the stencil-plus-CSR product of ``spmv`` (no temporaries per step), called on chunks of
 steps so that Python regains control (Ctrl-C, SIGTERM, progress) several times a second; the
-implicit ones factorise their matrix once per case with SuperLU.
+implicit ones factorise their matrix once per case with SuperLU. For a right-hand side that
+depends on time (moving particles), ``runge_kutta`` drives any record with a tableau.
 
 The state is checked against the maximum principle: a stable conduction solution stays within
 [lo, hi] = [min(Ti, Tb), max(Ti, Tb)] up to round-off. The largest excursion beyond that band is
@@ -191,7 +192,8 @@ class Integrator:
 
     Implicit: ``theta``, the theta-method's weight of the new step (1/2 <= theta <= 1: stable on the
     whole negative real axis). Explicit: its ``amplification``, given directly or, for a
-    Runge-Kutta scheme, derived from its Butcher ``tableau``, and its compiled ``loop`` over a chunk of steps with the ``start`` function that makes
+    Runge-Kutta scheme, derived from its Butcher ``tableau`` (which ``runge_kutta`` also steps
+    with), and its compiled ``loop`` over a chunk of steps with the ``start`` function that makes
     the loop's state from u0. ``interval``: length c of the stability interval [-c, 0] on the
     negative real axis in units of dt lambda, derived from the amplification (inf if implicit).
     """
@@ -467,6 +469,55 @@ def integrate(name, op, u0, dt, out_steps, bounds=(-np.inf, np.inf), tolerance=n
     record = INTEGRATORS[name]
     run = _implicit if record.implicit else _explicit
     return run(record, op, u0, dt, out_steps, *bounds, tolerance, progress)
+
+
+def runge_kutta(integrator, f, u0, t0, dt, out_steps, bounds=(-np.inf, np.inf), tolerance=np.inf,
+                progress=lambda step: None):
+    """Advance du/dt = f(t, u) from u0 at time t0 (s) by steps of dt with the Butcher tableau of
+    ``integrator`` (a name or record of ``INTEGRATORS``) to the ascending step numbers
+    ``out_steps``: a right-hand side that depends on time, such as moving particles'.
+
+    ``f(t, u, out)`` writes du/dt at time t into ``out`` and must not change u; stage i is evaluated
+    at t + c_i dt. A Python loop over steps and stages (a right-hand side costing tens of
+    microseconds or more dwarfs it). The band check is the explicit loops' (every CHECK_EVERY steps
+    and at every output, stopping at the first excess over ``tolerance``), the result an
+    ``Integration``; ``progress(step)`` after every step. For a fixed operator f = A u + b, the
+    same scheme's compiled loop (``integrate``) gives the same result to round-off, faster."""
+    record = INTEGRATORS[integrator] if isinstance(integrator, str) else integrator
+    if record.tableau is None:
+        kind = "implicit" if record.implicit else "not a Runge-Kutta scheme"
+        driven = ", ".join(name for name, r in INTEGRATORS.items() if r.tableau is not None)
+        raise ValueError(f"runge_kutta: {record.name} has no Butcher tableau ({kind}); it drives "
+                         f"{driven}")
+    a = [[float(x) for x in row] for row in record.tableau.a]
+    b = [float(x) for x in record.tableau.b]
+    c = [float(x) for x in record.tableau.c]
+    steps = np.asarray(out_steps, np.int64)
+    lo, hi, tolerance = float(bounds[0]), float(bounds[1]), float(tolerance)
+    u = np.array(u0, dtype=float)
+    k = np.empty((len(b), u.size))
+    stage = np.empty_like(u)
+    snapshots = np.empty((steps.size, u.size))
+    k_out, worst = 0, 0.0
+    for step in range(1, int(steps[-1]) + 1):
+        t = t0 + (step - 1) * dt
+        for i, row in enumerate(a):
+            if any(row):
+                stage[:] = u
+                for j, weight in enumerate(row):
+                    if weight:
+                        stage += (weight * dt) * k[j]
+                f(t + c[i] * dt, stage, k[i])
+            else:
+                f(t + c[i] * dt, u, k[i])
+        for i, weight in enumerate(b):
+            if weight:
+                u += (weight * dt) * k[i]
+        k_out, worst, stopped = _observe(u, step, steps, snapshots, k_out, lo, hi, tolerance, worst)
+        if stopped:
+            return Integration(snapshots[:k_out], step, worst)
+        progress(step)
+    return Integration(snapshots, 0, worst)
 
 
 def warm_up(name, op, u0, dt):
