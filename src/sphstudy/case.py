@@ -14,10 +14,11 @@ import numpy as np
 
 from . import cost
 from .advection import ADVECTION
+from .integrators import INTEGRATORS, implicit_integrators
 from .kernels import KERNELS
 from .laplacians import LAPLACIANS
+from .operator import METHODS
 from .parameters import CaseError, Choice, Flag, Number, Whole, canonical, is_number, parameter, setting
-from .registry import INTEGRATORS, METHODS, implicit_integrators
 from .scenes import SCENE_PARAMETERS, SCENES
 from .timestep import DT_RULES, check_step_multiple, common_divisor
 
@@ -277,12 +278,11 @@ class Case:
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
 
     def changes(self):
-        """The parameters that differ from their defaults ({name: value}, in field order); output
-        times count as default when they are the paper's times up to t_end."""
-        default = Case(scene=self.scene)
+        """The parameters that differ from their declared defaults ({name: value}, in field order);
+        output times count as default when they are the paper's times up to t_end."""
         changed = {}
         for name, value in self.parameters().items():
-            usual = default_times(self.t_end) if name == "times" else getattr(default, name)
+            usual = default_times(self.t_end) if name == "times" else PARAMETERS[name].default
             if value != usual:
                 changed[name] = value
         return changed
@@ -308,7 +308,7 @@ PARAMETERS = {f.name: dataclasses.replace(f.metadata["parameter"], name=f.name, 
               for f in dataclasses.fields(Case)}
 # Units of the parameters that have one (netCDF `units` attributes).
 UNITS = {name: declared.unit for name, declared in PARAMETERS.items() if declared.unit}
-# Parameters that some method uses and another may not (``registry.Method.uses``).
+# Parameters that some method uses and another may not (``operator.Method.uses``).
 METHOD_PARAMETERS = {name for record in METHODS.values() for name in record.uses}
 # What every file name starts with, in this order (see ``Case.name``).
 NAME_HEAD = ("scene", "n", "method")

@@ -9,7 +9,8 @@ cases into batches and size a cluster job's runtime (``batch.plan``, the Snakefi
 import os
 
 from .parameters import CaseError, setting
-from .registry import INTEGRATORS, METHODS
+from .integrators import INTEGRATORS
+from .operator import METHODS
 from .scenes import SCENES
 
 # More steps than this (t_end / dt) are refused unless allow_large: days of stepping.

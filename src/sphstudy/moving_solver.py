@@ -44,6 +44,10 @@ from .timestep import dt_from_limit
 MAX_STRAIN_PER_STEP = 0.05
 # The frozen operator's stability limit is sampled at these strains (see the module doc).
 STABILITY_STRAINS = np.linspace(0.0, 0.5, 6)
+# The frozen operators' fastest eigenvalue to this relative tolerance: six per case, where the
+# fixed scenes' one eigenvalue takes 1e-12 (a Ritz value lies inside the spectrum, so the limit
+# may be this fraction optimistic; dt = auto keeps dt_fraction below it).
+LANCZOS_RTOL = 1e-6
 # Band tolerances as for the fixed scenes (solver): tight for the monotone schemes (Brookshaw's
 # positive pair weights, MUSCL's limiter), loose for those that may overshoot legally.
 BAND_TOLERANCE = 1e-9
@@ -69,10 +73,13 @@ def solve(case, progress):
         **problem.attrs,
         **dict(zip(("band_low", "band_high"), scene.band(case))),
         **limits,
+        **problem.accuracy,
         "build_seconds": build_seconds,
         **provenance(),
     }
-    stepped = case if case.dt_rule is None else dt_from_limit(case, limits["dt_limit"])
+    # dt_fraction is a margin below the stability limit; the strain per step a bound of its own.
+    bound = min(problem.accuracy.values(), default=math.inf) / case.dt_fraction
+    stepped = case if case.dt_rule is None else dt_from_limit(case, min(limits["dt_limit"], bound))
     attrs["dt_used"] = stepped.dt
     attrs["n_steps"] = int(stepped.out_steps[-1])
     if stepped.dt > limits["dt_limit"] * (1.0 + 1e-12) and not case.allow_unstable:
@@ -83,6 +90,7 @@ def solve(case, progress):
     band = attrs["band_low"], attrs["band_high"]
     fraction = BAND_TOLERANCE if problem.monotone else LOOSE_BAND_TOLERANCE
     tolerance = abs(fraction * band[1] - fraction * band[0])
+    problem.f(0.0, problem.u0, np.empty_like(problem.u0))  # compiled, or loaded: not timed
     progress.start(stepped.dt, int(stepped.out_steps[-1]))
     start = time.perf_counter()
     try:
@@ -104,8 +112,8 @@ def solve(case, progress):
     return data
 
 
-def _dt_limits(case, limits):
-    """The limits as attributes: ``dt_limit`` the smallest, with the reason it binds."""
+def _dt_limits(limits):
+    """The stability limits (s) as attributes: ``dt_limit`` the smallest, with the one that binds."""
     reason, value = min(limits.items(), key=lambda item: item[1])
     return {**{f"dt_limit_{name}": v for name, v in limits.items()}, "dt_limit": value,
             "dt_limit_reason": reason}
@@ -130,10 +138,8 @@ class Lagrangian:
         operators = [self.operator(case, scene, s / case.gamma if case.gamma else 0.0)
                      for s in (STABILITY_STRAINS if case.gamma else [0.0])]
         frozen = min(_explicit_limit(case, scene, op, lat) for op, lat in operators)
-        limits = {"stability": frozen}
-        if case.gamma:
-            limits["strain_per_step"] = MAX_STRAIN_PER_STEP / case.gamma
-        self.limits = _dt_limits(case, limits)
+        self.limits = _dt_limits({"frozen_operator": frozen})
+        self.accuracy = {"dt_strain_per_step": MAX_STRAIN_PER_STEP / case.gamma} if case.gamma else {}
         counts = operators[0][0].neighbours
         self.attrs = {"n_particles": p.motion.x0.size, "n_interior": p.evolving.size,
                       "n_ghosts": p.motion.x0.size - p.evolving.size - 2 * p.nx,
@@ -180,14 +186,15 @@ class Lagrangian:
 
 
 def _explicit_limit(case, scene, op, lat):
-    """The explicit stability limit (s) of ``case.integrator`` for the frozen operator ``op``."""
+    """The explicit stability limit (s) of ``case.integrator`` for the frozen operator ``op``: from
+    its most negative eigenvalue (Lanczos, symmetric A), or from its fastest complex ones."""
     inner = lat.interior
     x, y = lat.x[inner], lat.y[inner]
-    envelope = scene.envelope(case, x, y)
+    start = stability.plane_wave_guess(op.A, x, y, lat.dx, scene.envelope(case, x, y))
     if op.symmetric:
-        fastest, _ = stability.extreme_eigenvalues(op.A, x, y, lat.dx, envelope)
+        fastest = stability.lanczos_extreme(op.A, start, "lowest", rtol=LANCZOS_RTOL)
         return stability.dt_limit(case.integrator, abs(fastest))
-    values, _ = nonsymmetric.extreme_eigenvalues(op.A, stability.plane_wave_guess(op.A, x, y, lat.dx, envelope))
+    values, _ = nonsymmetric.extreme_eigenvalues(op.A, start)
     return nonsymmetric.dt_limit(case.integrator, values)
 
 
@@ -215,7 +222,7 @@ class Grid:
         limits = {"diffusion": advection.diffusive_limit(case.alpha, case.dx, strain, interval)}
         if not self.comoving:
             limits["cfl"] = advection.advective_limit(float(np.abs(self.u).max()), case.dx, self.scheme)
-        self.limits = _dt_limits(case, limits)
+        self.limits, self.accuracy = _dt_limits(limits), {}
         self.attrs = {"n_particles": ny * self.nx, "n_interior": (ny - 2) * self.nx, "n_ghosts": 0,
                       "neighbours_min": 4, "neighbours_max": 4, "neighbours_mean": 4.0,
                       "dt_limit_monaghan_cleary": np.nan}

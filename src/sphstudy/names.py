@@ -8,7 +8,7 @@ import re
 
 from .case import METHOD_PARAMETERS, NAME_HEAD, PARAMETERS, Case
 from .parameters import CaseError, canonical
-from .registry import METHODS
+from .operator import METHODS
 from .scenes import SCENE_PARAMETERS, SCENES
 
 
@@ -96,14 +96,11 @@ def _reads_as_number(text):
 
 
 def cli_args(case):
-    """The ``sphstudy run`` options that reproduce ``case``: its scene unless it is the default,
-    then those of the parameters that differ from their defaults, so a new parameter with a
-    default leaves every existing command as it was (and Snakemake does not rerun the cases for it)."""
-    changes = case.changes()
-    if case.scene != PARAMETERS["scene"].default:
-        changes = {"scene": case.scene, **changes}
+    """The ``sphstudy run`` options that reproduce ``case``: those of the parameters that differ
+    from their defaults (the scene among them), so a new parameter with a default leaves every
+    existing command as it was (and Snakemake does not rerun the cases for it)."""
     args = []
-    for name, value in changes.items():
+    for name, value in case.changes().items():
         option = "--" + name.replace("_", "-")
         if isinstance(value, bool):
             args.append(option if value else "--no-" + name.replace("_", "-"))

@@ -13,14 +13,13 @@ import time
 import numpy as np
 
 from . import cost, moving_solver, neighbours, stability
-from .accuracy import accurate_dt
-from .parameters import CaseError
-from .integrators import integrate, warm_up
+from .accurate_step import accurate_dt
+from .integrators import implicit_integrators, integrate, warm_up
 from .io import CaseData
 from .operator import METHODS
-from .progress import Progress
 from .outcome import RunFailure, case_attributes, failure_record, provenance
-from .registry import implicit_integrators
+from .parameters import CaseError
+from .progress import Progress
 from .scenes import SCENES
 from .timestep import dt_from_limit
 
@@ -45,7 +44,7 @@ def build(case):
     the seconds excluding the one-off load of the compiled neighbour search."""
     neighbours.warm_up()
     start = time.perf_counter()
-    lat, op, ghosts = METHODS[case.method](case)
+    lat, op, ghosts = METHODS[case.method].build(case)
     return lat, ghosts, op, time.perf_counter() - start
 
 
