@@ -220,11 +220,13 @@ def couette(H, Lx, n, gamma, support):
 
 # ----------------------------------------------------------------------------- periodic cell list
 @njit(cache=True)
-def _cell_pairs(x, y, Lx, radius, ymax, needed):
+def _cell_pairs(x, y, Lx, radius, ymax, needed, work):
     """Every unordered pair closer than ``radius`` (minimum image in x, none in y), |y_i - y_j| <
     ymax, with a needed particle, as (pi, pj) int32, pi < pj, sorted by (pi, pj). Cells at least ``radius`` wide, at
     least 3 across (Lx >= 3 radius, checked by the caller); half stencil: each cell with itself and
-    its right, upper-left, upper and upper-right neighbours, wrapping in x."""
+    its right, upper-left, upper and upper-right neighbours, wrapping in x. ``work``: int32 scratch
+    of at least 5 (candidates + 1) entries, reused across rebuilds (fresh megabytes fault their
+    pages in on every rebuild); if it is shorter, returns empty pairs and the length it needs."""
     n = x.size
     ncx = int(Lx / radius)
     wx = Lx / ncx
@@ -262,8 +264,11 @@ def _cell_pairs(x, y, Lx, radius, ymax, needed):
                     c = (cy + 1) * ncx + (cx + ox) % ncx
                     others += start[c + 1] - start[c]
             capacity += a * (a - 1) // 2 + a * others
-    si = np.empty(capacity + 1, np.int64)  # cell-order slots; written branch-free (one spare)
-    sj = np.empty(capacity + 1, np.int64)
+    size = capacity + 1
+    if work.size < 5 * size:
+        return np.empty(0, np.int32), np.empty(0, np.int32), 5 * size
+    si = work[:size]  # cell-order slots; written branch-free (one spare)
+    sj = work[size:2 * size]
     r2max = radius * radius
     y2max = ymax * ymax
     half = 0.5 * Lx
@@ -297,8 +302,8 @@ def _cell_pairs(x, y, Lx, radius, ymax, needed):
                         k += (ddx * ddx + ddy * ddy < r2max) * (ddy * ddy < y2max) * (kq | keep[t])
     # To particle numbers, pi < pj, then sorted by (pi, pj): counting sorts by pj, then (stably) pi.
     count = np.zeros(n + 1, np.int64)
-    a_ = np.empty(k, np.int64)
-    b_ = np.empty(k, np.int64)
+    a_ = work[2 * size:2 * size + k]
+    b_ = work[3 * size:3 * size + k]
     for e in range(k):
         p = order[si[e]]
         q = order[sj[e]]
@@ -307,7 +312,7 @@ def _cell_pairs(x, y, Lx, radius, ymax, needed):
         count[b_[e] + 1] += 1
     for p in range(n):
         count[p + 1] += count[p]
-    tmp = np.empty(k, np.int64)
+    tmp = work[4 * size:4 * size + k]
     for e in range(k):
         tmp[count[b_[e]]] = e
         count[b_[e]] += 1
@@ -324,7 +329,7 @@ def _cell_pairs(x, y, Lx, radius, ymax, needed):
         pi[slot] = a_[e]
         pj[slot] = b_[e]
         count[a_[e]] += 1
-    return pi, pj
+    return pi, pj, 0
 
 
 def periodic_pairs(x, y, Lx, radius, needed=None, ymax=np.inf):
@@ -335,8 +340,18 @@ def periodic_pairs(x, y, Lx, radius, needed=None, ymax=np.inf):
         raise ValueError(f"Lx = {Lx} < 3 x the search radius {radius}: too few cells across")
     if needed is None:
         needed = np.ones(x.size, np.bool_)
-    return _cell_pairs(np.ascontiguousarray(x, float), np.ascontiguousarray(y, float), float(Lx),
-                       float(radius), float(ymax), np.ascontiguousarray(needed, np.bool_))
+    return _pairs_with(x, y, Lx, radius, needed, ymax, np.empty(0, np.int32))[:2]
+
+
+def _pairs_with(x, y, Lx, radius, needed, ymax, work):
+    """``periodic_pairs`` with a scratch buffer: (pi, pj, work), work grown if it was too short."""
+    args = (np.ascontiguousarray(x, float), np.ascontiguousarray(y, float), float(Lx), float(radius),
+            float(ymax), np.ascontiguousarray(needed, np.bool_))
+    pi, pj, wanted = _cell_pairs(*args, work)
+    if wanted:
+        work = np.empty(int(1.25 * wanted), np.int32)
+        pi, pj, _ = _cell_pairs(*args, work)
+    return pi, pj, work
 
 
 class VerletList:
@@ -363,8 +378,11 @@ class VerletList:
         self.rebuilds = 0
         self.built_at = None
         self._pairs = None
+        self._work = np.empty(0, np.int32)
         # Positions carry round-off (x0 + u t, the wrap): search a hair wider than reach + skin.
         self.radius = (self.reach + self.skin) * (1.0 + 1e-12)
+        if motion.Lx < 3.0 * self.radius:
+            raise ValueError(f"Lx = {motion.Lx} < 3 x (reach + skin): too few cells across")
 
     def valid(self, t):
         return self.built_at is not None and abs(t - self.built_at) <= self.interval
@@ -378,7 +396,10 @@ class VerletList:
         """Build the list at the positions of time t_b (usually called by ``pairs``)."""
         x, y = self.motion.positions(t_b)
         # y never changes: a pair |y_i - y_j| >= reach apart never comes within reach (module doc).
-        self._pairs = periodic_pairs(x, y, self.motion.Lx, self.radius, self.needed, self.reach)
+        needed = np.ones(x.size, np.bool_) if self.needed is None else self.needed
+        pi, pj, self._work = _pairs_with(x, y, self.motion.Lx, self.radius, needed, self.reach,
+                                         self._work)
+        self._pairs = (pi, pj)
         self.built_at = float(t_b)
         self.rebuilds += 1
 
@@ -409,16 +430,26 @@ def brookshaw_rhs(x, y, T, pi, pj, kernel, h, volume, alpha, Lx, evolving, out):
     inv_h = 1.0 / h
     inv_L = 1.0 / Lx
     s2 = (SUPPORT_FACTORS[kernel] * h) ** 2
+    # i's sum is kept in a register while pi stays the same (the lists are sorted by pi): a chain
+    # of read-modify-writes of acc[i] would bind every pair to the previous one's store.
+    current = pi[0] if pi.size else 0
+    own = 0.0
     for k in range(pi.size):
         i = pi[k]
         j = pj[k]
+        if i != current:
+            acc[current] += own
+            current = i
+            own = 0.0
         ddx, ddy = _offset(x, y, i, j, Lx, inv_L)
         r2 = ddx * ddx + ddy * ddy
         if 0.0 < r2 < s2:  # a branch: the sqrt and division only inside the support
             R = math.sqrt(r2) * inv_h
             term = c * _slope(kernel, R) / R * (T[i] - T[j])
-            acc[i] += term
+            own += term
             acc[j] -= term
+    if pi.size:
+        acc[current] += own
     for k in range(evolving.size):
         out[k] = acc[evolving[k]]
     return out

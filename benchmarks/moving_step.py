@@ -1,0 +1,126 @@
+"""Cost of the moving-particle right-hand sides (sphstudy.moving) in plane Couette flow.
+
+Run:  python benchmarks/moving_step.py [--repeats 7]
+Scene: Lx = H = 20 cm, gamma = 1 s^-1, h/dx = 1.25, cubic spline, walls held at 1 and 0. At n = 81
+(dx = 0.25, nx = 80): one Brookshaw RHS, one consistent RHS (the numba functions alone, positions
+and list given), one Verlet rebuild, their ratios; the Brookshaw RHS at n = 81, 161, 321 and its
+exponent in N (least squares of log time on log N); an RK4 run to strain 3 at dt = 0.05 / gamma
+(60 steps, 240 calls of MovingHeat, positions and rebuilds included) for several skins. Medians of
+``--repeats`` runs, wall and CPU (process) time: the VM's two cores are shared. Writes what it
+prints to docs/measured/moving_step.md under a line with host, date, commit and load.
+"""
+import argparse
+import time
+
+import numpy as np
+
+from record import recorded  # the sibling module (this folder is on sys.path when run)
+from sphstudy import moving as mv
+
+H = LX = 20.0
+GAMMA, H_OVER_DX, KERNEL = 1.0, 1.25, "cubic_spline"
+
+
+def timed(fn, repeats):
+    """(median wall s, median CPU s) of ``repeats`` calls, after one untimed call."""
+    fn()
+    wall, cpu = [], []
+    for _ in range(repeats):
+        w, c = time.perf_counter(), time.process_time()
+        fn()
+        wall.append(time.perf_counter() - w)
+        cpu.append(time.process_time() - c)
+    return float(np.median(wall)), float(np.median(cpu))
+
+
+def setup(n, laplacian="brookshaw", skin=None):
+    sc = mv.couette(H, LX, n, GAMMA, mv.SUPPORT_FACTORS[0] * H_OVER_DX * H / (n - 1))
+    heat = mv.couette_heat(sc, 1.0, 0.0, laplacian, KERNEL, H_OVER_DX, 1.0, skin)
+    return sc, heat
+
+
+def one_rhs(sc, heat, laplacian, t=0.3):
+    x, y = sc.motion.positions(t)
+    pi, pj = heat.verlet.pairs(t)
+    T = heat.T.copy()
+    T[sc.evolving] = np.linspace(0.0, 1.0, sc.evolving.size)
+    out = np.empty(sc.evolving.size)
+    fn = mv.RHS[laplacian]
+    return lambda: fn(x, y, T, pi, pj, heat.flag, heat.h, heat.volume, heat.alpha, LX, sc.evolving, out)
+
+
+def rk4(heat, n_evolving, strain=3.0, dt=0.05 / GAMMA):
+    """Classical RK4 on f(t, u, out) from u = 0 to t = strain / gamma (the benchmark's own loop)."""
+    u = np.zeros(n_evolving)
+    k1, k2, k3, k4, w = (np.empty(n_evolving) for _ in range(5))
+    steps = int(round(strain / GAMMA / dt))
+    for s in range(steps):
+        t = s * dt
+        heat(t, u, k1)
+        np.multiply(k1, 0.5 * dt, out=w)
+        w += u
+        heat(t + 0.5 * dt, w, k2)
+        np.multiply(k2, 0.5 * dt, out=w)
+        w += u
+        heat(t + 0.5 * dt, w, k3)
+        np.multiply(k3, dt, out=w)
+        w += u
+        heat(t + dt, w, k4)
+        u += dt / 6.0 * (k1 + 2.0 * (k2 + k3) + k4)
+    return u
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=7)
+    repeats = parser.parse_args().repeats
+    print(f"Lx = H = {H:g} cm, gamma = {GAMMA:g} s^-1, h/dx = {H_OVER_DX}, {KERNEL}, skin "
+          f"{mv.DEFAULT_SKIN} reach unless said; medians of {repeats}, ms (wall / CPU)\n")
+    sc, heat = setup(81)
+    b = timed(one_rhs(sc, heat, "brookshaw"), repeats)
+    c = timed(one_rhs(sc, heat, "consistent"), repeats)
+    r = timed(lambda: heat.verlet.rebuild(0.3), repeats)
+    pairs = heat.verlet.pairs(0.3)[0].size
+    print(f"## n = 81: {sc.motion.x0.size} particles, {sc.evolving.size} evolving, {pairs} listed pairs\n")
+    print("| | wall ms | CPU ms | / Brookshaw (CPU) | target |")
+    print("|---|---|---|---|---|")
+    print(f"| Brookshaw RHS | {1e3 * b[0]:.3f} | {1e3 * b[1]:.3f} | 1 | |")
+    print(f"| consistent RHS | {1e3 * c[0]:.3f} | {1e3 * c[1]:.3f} | {c[1] / b[1]:.2f} | <= 5 |")
+    print(f"| Verlet rebuild | {1e3 * r[0]:.3f} | {1e3 * r[1]:.3f} | {r[1] / b[1]:.2f} | <= 2 |\n")
+    print("## Brookshaw RHS against N\n")
+    print("| n | particles N | listed pairs | wall ms | CPU ms | CPU ns / pair |")
+    print("|---|---|---|---|---|---|")
+    sizes, cpu = [], []
+    for n in (81, 161, 321):
+        sc_n, heat_n = setup(n)
+        t = timed(one_rhs(sc_n, heat_n, "brookshaw"), repeats)
+        p = heat_n.verlet.pairs(0.3)[0].size
+        sizes.append(sc_n.motion.x0.size)
+        cpu.append(t[1])
+        print(f"| {n} | {sc_n.motion.x0.size} | {p} | {1e3 * t[0]:.3f} | {1e3 * t[1]:.3f} "
+              f"| {1e9 * t[1] / p:.1f} |")
+    exponent = np.polyfit(np.log(sizes), np.log(cpu), 1)[0]
+    print(f"\ncost exponent in N (CPU, least squares): {exponent:.2f}\n")
+    print("## RK4 to strain 3, dt = 0.05 / gamma (60 steps, 240 RHS), n = 81\n")
+    print("| Laplacian | skin / reach | listed pairs | rebuilds | wall s | CPU s | target CPU |")
+    print("|---|---|---|---|---|---|---|")
+    for laplacian, skin in [("brookshaw", s) for s in (0.1, 0.2, 0.3, 0.4, 0.5)] + [("consistent", None)]:
+        fraction = mv.DEFAULT_SKIN if skin is None else skin
+        sc, heat = setup(81, laplacian, fraction * mv.SUPPORT_FACTORS[0] * H_OVER_DX * sc.dx)
+        counts = []
+
+        def run():
+            heat.verlet.built_at = None  # every run starts without a list, as a new run would
+            heat.verlet.rebuilds = 0
+            rk4(heat, sc.evolving.size)
+            counts.append(heat.verlet.rebuilds)
+
+        t = timed(run, max(3, repeats // 2))
+        p = heat.verlet.pairs(0.3)[0].size
+        print(f"| {laplacian} | {fraction:g} | {p} | {counts[-1]} | {t[0]:.3f} | {t[1]:.3f} "
+              f"| {'<= 0.1' if laplacian == 'brookshaw' else ''} |")
+
+
+if __name__ == "__main__":
+    with recorded("moving_step"):
+        main()
