@@ -121,7 +121,7 @@ def test_verlet_schedule_misses_no_pair_and_a_too_long_interval_is_caught():
     assert same and worst <= 1e-13
     span = stage_times()[-1]
     assert verlet.rebuilds >= 3  # the run spans several windows, each 2 intervals long
-    assert verlet.rebuilds <= np.ceil(span / (2 * verlet.interval)) + 1
+    assert verlet.rebuilds == np.ceil(span / (2 * verlet.interval))  # none wasted on round-off
     # Control: the same skin trusted three times as long misses pairs, and the test sees it.
     careless = mv.VerletList(sc.motion, SUPPORT, needed=needed, interval=3 * verlet.interval)
     worst, same = scheduled_against_fresh(careless, sc, T)

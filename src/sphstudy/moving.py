@@ -25,8 +25,8 @@ where W = W' = 0) for
 
     |t - t_b| <= interval = skin / (rate reach).
 
-The list is built at the positions of t_b = t + interval when asked at t outside its window, so it
-serves [t, t + 2 interval] of a forward integration (strain gamma * 2 interval = 2 skin / reach at
+The list is built at the positions of t_b = t + (1 - 1e-6) interval when asked at t outside its
+window, so it serves [t, t + 2 interval) of a forward integration (strain gamma * 2 interval = 2 skin / reach at
 rate gamma) before the next rebuild. Default skin: 0.4 reach (``DEFAULT_SKIN``; the trade-off of list
 length against rebuilds is measured by benchmarks/moving_step.py).
 
@@ -389,7 +389,10 @@ class VerletList:
 
     def pairs(self, t):
         if not self.valid(t):
-            self.rebuild(t + (self.interval if np.isfinite(self.interval) else 0.0))
+            # Centred ahead, so that the window [t - 1e-6 interval, t + 1.999999 interval] serves
+            # a forward run; the margin keeps t itself inside when a caller recomputes it with
+            # round-off (s dt + dt against (s + 1) dt).
+            self.rebuild(t + (self.interval * (1.0 - 1e-6) if np.isfinite(self.interval) else 0.0))
         return self._pairs
 
     def rebuild(self, t_b):
