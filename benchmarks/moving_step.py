@@ -16,6 +16,7 @@ import numpy as np
 
 from record import recorded  # the sibling module (this folder is on sys.path when run)
 from sphstudy import moving as mv
+from sphstudy.scenes.couette import channel_particles
 
 H = LX = 20.0
 GAMMA, H_OVER_DX, KERNEL = 1.0, 1.25, "cubic_spline"
@@ -34,7 +35,7 @@ def timed(fn, repeats):
 
 
 def setup(n, laplacian="brookshaw", skin=None):
-    sc = mv.couette(H, LX, n, GAMMA, mv.SUPPORT_FACTORS[0] * H_OVER_DX * H / (n - 1))
+    sc = channel_particles(H, LX, n, GAMMA, mv.SUPPORT_FACTORS[0] * H_OVER_DX * H / (n - 1))
     heat = mv.couette_heat(sc, 1.0, 0.0, laplacian, KERNEL, H_OVER_DX, 1.0, skin)
     return sc, heat
 

@@ -10,8 +10,8 @@ grids:
      n: [41, 81, 161], alpha: [0.1, 0.01, 0.001, 0.0001]}
   - {method: [sph], laplacian: [brookshaw, consistent], integrator: [rk4], h_over_dx: [1.25],
      n: [41, 81, 161], alpha: [0.001], gamma: [0.0]}
-  - {method: [fd], advection: [muscl, weno5, comoving], integrator: [ssp_rk3],
+  - {method: [fd], ghost: [false], advection: [muscl, weno5, comoving], integrator: [ssp_rk3],
      n: [41, 81, 161], alpha: [0.1, 0.01, 0.001, 0.0001]}
-  - {method: [fd], advection: [muscl, weno5, comoving], integrator: [ssp_rk3],
+  - {method: [fd], ghost: [false], advection: [muscl, weno5, comoving], integrator: [ssp_rk3],
      n: [41, 81, 161], alpha: [0.001], gamma: [0.0]}
 figures: [error_vs_peclet, error_vs_time, speed_vs_error]

@@ -9,6 +9,7 @@ from scipy.spatial import cKDTree
 
 from sphstudy import moving as mv
 from sphstudy.kernels import KERNELS
+from sphstudy.scenes.couette import channel_particles
 
 H, N_ROWS, GAMMA, H_OVER_DX, ALPHA = 5.0, 21, 0.8, 1.25, 1.3
 DX = H / (N_ROWS - 1)
@@ -17,7 +18,7 @@ SUPPORT = 2.0 * H_SPH  # cubic spline
 
 
 def scene(Lx=5.0, n=N_ROWS, support=SUPPORT):
-    return mv.couette(H, Lx, n, GAMMA, support)
+    return channel_particles(H, Lx, n, GAMMA, support)
 
 
 def reference_pairs(x, y, Lx, radius):
@@ -218,7 +219,10 @@ def test_the_lattice_repeats_at_integer_strain():
 
 def test_moving_heat_uses_each_stage_time_and_the_held_temperatures():
     sc = scene()
-    heat = mv.couette_heat(sc, 1.0, -2.0, "brookshaw", h_over_dx=H_OVER_DX, alpha=ALPHA)
+    held = np.zeros(sc.motion.x0.size)
+    held[sc.bottom], held[sc.top] = 1.0, -2.0
+    heat = mv.MovingHeat(sc.motion, sc.evolving, held, "brookshaw", h=H_OVER_DX * sc.dx, volume=sc.volume,
+                         alpha=ALPHA)
     u = np.random.default_rng(1).uniform(size=sc.evolving.size)
     T = np.zeros(sc.motion.x0.size)
     T[sc.bottom], T[sc.top], T[sc.evolving] = 1.0, -2.0, u

@@ -6,13 +6,9 @@ search follows them (``VerletList``), and the Laplacians (``brookshaw_rhs``, ``c
 positions and never know that they moved. ``MovingHeat`` composes the three into the callable
 ``f(t, u, out)`` an explicit integrator calls once per stage.
 
-Scene (``couette``): u = (gamma (y - H/2), 0) between plates at y = 0 and y = H sliding with the flow,
-periodic in x on [0, Lx). Particles start on the lattice dx = H / (n - 1): columns i = 0 .. nx - 1
-at x = i dx (nx = Lx / dx, an integer), rows j = 0 .. n - 1 at y = j dx; rows 0 and n - 1 are the
-walls, held; m = ceil(support / dx) more rows outside each wall (j = -m .. -1 and n .. n - 1 + m) are
-held too and move rigidly with their plate (u = -gamma H/2 below, +gamma H/2 above). Rows 1 .. n - 2
-evolve. Particles move exactly: x(t) = x0 + u(y0) t wrapped into [0, Lx); y never changes. Particle
-p = (j + m) nx + i is lattice site (i, j) (``Couette.row``, ``Couette.column``).
+The particles of a scene move along x with a velocity fixed per particle (a function of its row),
+periodic in x on [0, Lx); y never changes. The channel of plane Couette flow (its rows, plates and
+the rows outside them) is the scene's, ``scenes.couette.channel_particles``.
 
 Verlet list and its rebuild interval. The list holds every pair closer than reach + skin (minimum
 image in x) at the positions of a time t_b. The row velocity u(y) is Lipschitz in y with constant
@@ -172,50 +168,6 @@ def _advance(x0, u, t, Lx, x):
         v = (x0[p] + u[p] * t) % Lx
         x[p] = v if v < Lx else 0.0  # % of a tiny negative number can round to Lx
     return x
-
-
-@dataclass(frozen=True)
-class Couette:
-    """The plane Couette scene of the module doc: motion, index arrays and labels."""
-
-    motion: ShearMotion
-    H: float
-    n: int
-    nx: int
-    m: int
-    dx: float
-    gamma: float
-    row: np.ndarray  # lattice row j of each particle (-m .. n - 1 + m)
-    column: np.ndarray  # lattice column i (0 .. nx - 1)
-    evolving: np.ndarray  # particles of rows 1 .. n - 2 (int64, ascending)
-    held: np.ndarray  # walls and outside rows
-    bottom: np.ndarray  # held particles of the lower plate (rows <= 0)
-    top: np.ndarray  # held particles of the upper plate (rows >= n - 1)
-
-    @property
-    def volume(self):
-        return self.dx * self.dx
-
-
-def couette(H, Lx, n, gamma, support):
-    """The Couette scene with m = ceil(support / dx) held rows outside each wall (``support``: the
-    kernel's support radius, cm). Lx must be a whole number of dx."""
-    dx = H / (n - 1)
-    nx = int(round(Lx / dx))
-    if nx < 1 or abs(nx * dx - Lx) > 1e-9 * Lx:
-        raise ValueError(f"Lx = {Lx} is not a whole number of dx = {dx}")
-    m = int(math.ceil(support / dx - 1e-9))
-    rows = np.arange(-m, n + m)
-    row = np.repeat(rows, nx)
-    column = np.tile(np.arange(nx), rows.size)
-    y0 = row * dx
-    u = np.where(row < 0, -0.5 * gamma * H,
-                 np.where(row > n - 1, 0.5 * gamma * H, gamma * (y0 - 0.5 * H)))
-    motion = ShearMotion(x0=column * dx, y0=y0, u=u, Lx=float(Lx))
-    inside = (row >= 1) & (row <= n - 2)
-    return Couette(motion=motion, H=float(H), n=n, nx=nx, m=m, dx=dx, gamma=float(gamma), row=row,
-                   column=column, evolving=np.flatnonzero(inside), held=np.flatnonzero(~inside),
-                   bottom=np.flatnonzero(row <= 0), top=np.flatnonzero(row >= n - 1))
 
 
 # ----------------------------------------------------------------------------- periodic cell list
@@ -686,13 +638,3 @@ class MovingHeat:
         if self.laplacian == "consistent" and bad:
             raise SingularMoments(f"{bad} evolving particles have a singular moment matrix at t = {t}")
         return out
-
-
-def couette_heat(scene, T_bottom, T_top, laplacian="brookshaw", kernel="cubic_spline",
-                 h_over_dx=1.25, alpha=1.0, skin=None):
-    """``MovingHeat`` on a ``couette`` scene, plates held at T_bottom (rows <= 0) and T_top."""
-    held = np.zeros(scene.motion.x0.size)
-    held[scene.bottom] = T_bottom
-    held[scene.top] = T_top
-    return MovingHeat(scene.motion, scene.evolving, held, laplacian, kernel, h_over_dx * scene.dx,
-                      scene.volume, alpha, skin)

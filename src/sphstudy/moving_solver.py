@@ -84,7 +84,7 @@ def solve(case, progress):
     attrs["n_steps"] = int(stepped.out_steps[-1])
     if stepped.dt > limits["dt_limit"] * (1.0 + 1e-12) and not case.allow_unstable:
         reason = (f"refused: dt = {stepped.dt:g} s exceeds this moving case's limit "
-                  f"{limits['dt_limit']:.6g} s ({limits['dt_limit_reason']}); use dt <= "
+                  f"{limits['dt_limit']:.6g} s (the {limits['dt_limit_from'].replace('_', ' ')} limit); use dt <= "
                   f"{limits['dt_limit']:.4g} s or dt = auto")
         raise RunFailure(reason, failure_record(attrs, "refused", reason))
     band = attrs["band_low"], attrs["band_high"]
@@ -116,7 +116,7 @@ def _dt_limits(limits):
     """The stability limits (s) as attributes: ``dt_limit`` the smallest, with the one that binds."""
     reason, value = min(limits.items(), key=lambda item: item[1])
     return {**{f"dt_limit_{name}": v for name, v in limits.items()}, "dt_limit": value,
-            "dt_limit_reason": reason}
+            "dt_limit_from": reason}
 
 
 class Lagrangian:
@@ -222,7 +222,10 @@ class Grid:
         limits = {"diffusion": advection.diffusive_limit(case.alpha, case.dx, strain, interval)}
         if not self.comoving:
             limits["cfl"] = advection.advective_limit(float(np.abs(self.u).max()), case.dx, self.scheme)
-        self.limits, self.accuracy = _dt_limits(limits), {}
+        self.limits = _dt_limits(limits)
+        # The co-moving grid's operator changes with the strain, as the moving particles' does.
+        self.accuracy = ({"dt_strain_per_step": MAX_STRAIN_PER_STEP / case.gamma}
+                         if self.comoving and case.gamma else {})
         self.attrs = {"n_particles": ny * self.nx, "n_interior": (ny - 2) * self.nx, "n_ghosts": 0,
                       "neighbours_min": 4, "neighbours_max": 4, "neighbours_mean": 4.0,
                       "dt_limit_monaghan_cleary": np.nan}

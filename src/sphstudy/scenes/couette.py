@@ -37,6 +37,7 @@ class ChannelParticles:
     with their plate; rows 1 .. n - 2 evolve and move with the flow, exactly."""
 
     motion: ShearMotion
+    n: int
     nx: int
     dx: float
     row: np.ndarray  # lattice row j of each particle (-m .. n - 1 + m)
@@ -46,6 +47,34 @@ class ChannelParticles:
     @property
     def volume(self):
         return self.dx * self.dx
+
+    @property
+    def bottom(self):
+        """The held particles of the lower plate (its row and those below it)."""
+        return np.flatnonzero(self.row <= 0)
+
+    @property
+    def top(self):
+        """The held particles of the upper plate (its row and those above it)."""
+        return np.flatnonzero(self.row >= self.n - 1)
+
+
+def channel_particles(gap, Lx, n, gamma, reach):
+    """The particles of a channel of width ``gap`` and period ``Lx`` (cm), n rows wall to wall
+    (dx = gap / (n - 1); Lx must be a whole number of dx), shear rate gamma (s^-1), with
+    ceil(reach / dx) held rows outside each plate (reach 0: none)."""
+    dx = gap / (n - 1)
+    nx = int(round(Lx / dx))
+    if nx < 1 or abs(nx * dx - Lx) > 1e-9 * Lx:
+        raise ValueError(f"Lx = {Lx} is not a whole number of dx = {dx}")
+    m = int(math.ceil(reach / dx - 1e-9))
+    row = np.repeat(np.arange(-m, n + m), nx)
+    column = np.tile(np.arange(nx), n + 2 * m)
+    y0 = row * dx
+    u = gamma * (np.clip(y0, 0.0, gap) - 0.5 * gap)  # the rows outside move with their plate
+    motion = ShearMotion(x0=column * dx, y0=y0, u=u, Lx=float(Lx))
+    return ChannelParticles(motion=motion, n=n, nx=nx, dx=dx, row=row, column=column,
+                            evolving=np.flatnonzero((row >= 1) & (row <= n - 2)))
 
 
 class Couette(Scene):
@@ -101,18 +130,9 @@ class Couette(Scene):
                 f"alpha or t_end")
 
     def particles(self, case, reach):
-        """The moving particles, with ceil(reach / dx) held rows outside each plate (reach 0: none,
-        the plates' rows end the kernel's support)."""
-        nx, n, dx = self.columns(case), case.n, case.dx
-        m = int(math.ceil(reach / dx - 1e-9))
-        row = np.repeat(np.arange(-m, n + m), nx)
-        column = np.tile(np.arange(nx), n + 2 * m)
-        y0 = row * dx
-        plate = self.velocity(case, [0.0, case.gap])
-        u = np.where(row < 0, plate[0], np.where(row > n - 1, plate[1], self.velocity(case, y0)))
-        motion = ShearMotion(x0=column * dx, y0=y0, u=u, Lx=float(case.Lx))
-        return ChannelParticles(motion=motion, nx=nx, dx=dx, row=row, column=column,
-                                evolving=np.flatnonzero((row >= 1) & (row <= n - 2)))
+        """The moving particles (``channel_particles``) with ceil(reach / dx) held rows outside
+        each plate (reach 0: none, the plates' rows end the kernel's support)."""
+        return channel_particles(case.gap, case.Lx, case.n, case.gamma, reach)
 
     def centre_height(self, case):
         """y (cm, from the lower plate) of the Gaussian's centre."""
