@@ -12,6 +12,7 @@ from .parameters import CaseError, setting
 from .integrators import INTEGRATORS
 from .operator import METHODS
 from .scenes import SCENES
+from .timestep import MAX_STRAIN_PER_STEP
 
 # More steps than this (t_end / dt) are refused unless allow_large: days of stepping.
 MAX_STEPS = 1e8
@@ -30,8 +31,7 @@ _FIXED_SECONDS = 0.02  # per case: file write, series set-up
 _PER_PARTICLE_SECONDS = 2e-5  # build, eigenvalues, exact series, errors
 _PER_UPDATE_SECONDS = 2.5e-10  # one particle-neighbour product term of one right-hand side
 _ACCURATE_SEARCH_PER_PARTICLE = 3e-4  # dt = 'accurate': expm_multiply's reference and candidates
-# Steps assumed for a rule-chosen dt in the seconds estimate: a fraction of the output interval
-# ('accurate'), or the Euler-like limit dx^2 / (4 alpha) scaled by dt_fraction ('auto').
+# Steps assumed for dt = 'accurate' in the seconds estimate: a tenth of the output interval.
 _ACCURATE_STEPS_PER_OUTPUT_UNIT = 10
 
 
@@ -63,6 +63,9 @@ def steps_estimate(case):
         step = case.dt_fraction * INTEGRATORS[case.integrator].interval / radius
     else:
         step = INTEGRATORS["euler"].interval / radius
+    scene = SCENES[case.scene]
+    if scene.moving and scene.shear_rate(case) > 0:  # the step also follows the moving layout
+        step = min(step, MAX_STRAIN_PER_STEP / scene.shear_rate(case))
     return case.t_end / step, "about"
 
 
@@ -101,13 +104,9 @@ def estimated_seconds(case):
     costs one product term per particle and neighbour for each right-hand side it evaluates."""
     particles = particle_count_estimate(case)
     neighbours = neighbours_estimate(case)
+    steps = steps_estimate(case)[0]
     if case.dt_rule == "accurate":
-        dt = case.output_step_unit / _ACCURATE_STEPS_PER_OUTPUT_UNIT
-    elif case.dt_rule == "auto":
-        dt = case.dt_fraction * case.dx**2 / (4.0 * case.alpha)
-    else:
-        dt = case.dt
-    steps = case.t_end / dt
+        steps = case.t_end * _ACCURATE_STEPS_PER_OUTPUT_UNIT / case.output_step_unit
     updates = steps * particles * (neighbours + 1.0) * INTEGRATORS[case.integrator].rhs_per_step
     search = _ACCURATE_SEARCH_PER_PARTICLE * particles if case.dt_rule == "accurate" else 0.0
     return _FIXED_SECONDS + _PER_PARTICLE_SECONDS * particles + _PER_UPDATE_SECONDS * updates + search

@@ -36,12 +36,8 @@ from .outcome import RunFailure, case_attributes, failure_record, provenance
 from .particles import Lattice, no_ghosts
 from .laplacians import LAPLACIANS
 from .scenes import SCENES
-from .timestep import dt_from_limit
+from .timestep import MAX_STRAIN_PER_STEP, dt_from_limit
 
-# The largest strain per step of dt = auto for Lagrangian SPH: the operator changes with the
-# particles' layout, and freezing it for a step of strain 0.05 costs 6-15 % of the consistent
-# Laplacian's error (docs/moving.md), so the step follows the layout at least that finely.
-MAX_STRAIN_PER_STEP = 0.05
 # The frozen operator's stability limit is sampled at these strains (see the module doc).
 STABILITY_STRAINS = np.linspace(0.0, 0.5, 6)
 # The frozen operators' fastest eigenvalue to this relative tolerance: six per case, where the
@@ -135,11 +131,12 @@ class Lagrangian:
         self.f = self.heat
         self.row, self.column = p.row[p.evolving], p.column[p.evolving]
         self.monotone = case.laplacian == "brookshaw"
-        operators = [self.operator(case, scene, s / case.gamma if case.gamma else 0.0)
-                     for s in (STABILITY_STRAINS if case.gamma else [0.0])]
+        rate = scene.shear_rate(case)
+        operators = [self.operator(case, scene, s / rate if rate else 0.0)
+                     for s in (STABILITY_STRAINS if rate else [0.0])]
         frozen = min(_explicit_limit(case, scene, op, lat) for op, lat in operators)
         self.limits = _dt_limits({"frozen_operator": frozen})
-        self.accuracy = {"dt_strain_per_step": MAX_STRAIN_PER_STEP / case.gamma} if case.gamma else {}
+        self.accuracy = {"dt_strain_per_step": MAX_STRAIN_PER_STEP / rate} if rate else {}
         counts = operators[0][0].neighbours
         self.attrs = {"n_particles": p.motion.x0.size, "n_interior": p.evolving.size,
                       "n_ghosts": p.motion.x0.size - p.evolving.size - 2 * p.nx,
@@ -179,7 +176,8 @@ class Lagrangian:
         K = LAPLACIANS[case.laplacian](qi, rx, ry, r, KERNELS[case.kernel], case.h, p.volume, case.alpha)
         held = np.ones(x.size, bool)
         held[p.evolving] = False
-        lat = Lattice(x=x, y=y, nx=p.nx, ny=case.n, dx=case.dx, L=case.Lx, H=case.gap, held=held,
+        width, height = scene.extent(case)
+        lat = Lattice(x=x, y=y, nx=p.nx, ny=case.n, dx=case.dx, L=width, H=height, held=held,
                       site=np.full(x.size, -1))
         M, c, neighbours = fold(lat, no_ghosts(), qi, second, K)
         return restrict(lat, M, c, neighbours, scene.held_temperature(case)), lat
@@ -218,14 +216,15 @@ class Grid:
         self.scheme = advection.ADVECTION[case.advection]
         self.monotone = case.advection == "muscl"
         interval = INTEGRATORS[case.integrator].interval
-        strain = case.gamma * case.t_end if self.comoving else 0.0
+        self.rate, self.period = scene.shear_rate(case), scene.extent(case)[0]
+        strain = self.rate * case.t_end if self.comoving else 0.0
         limits = {"diffusion": advection.diffusive_limit(case.alpha, case.dx, strain, interval)}
         if not self.comoving:
             limits["cfl"] = advection.advective_limit(float(np.abs(self.u).max()), case.dx, self.scheme)
         self.limits = _dt_limits(limits)
         # The co-moving grid's operator changes with the strain, as the moving particles' does.
-        self.accuracy = ({"dt_strain_per_step": MAX_STRAIN_PER_STEP / case.gamma}
-                         if self.comoving and case.gamma else {})
+        self.accuracy = ({"dt_strain_per_step": MAX_STRAIN_PER_STEP / self.rate}
+                         if self.comoving and self.rate else {})
         self.attrs = {"n_particles": ny * self.nx, "n_interior": (ny - 2) * self.nx, "n_ghosts": 0,
                       "neighbours_min": 4, "neighbours_max": 4, "neighbours_mean": 4.0,
                       "dt_limit_monaghan_cleary": np.nan}
@@ -233,7 +232,7 @@ class Grid:
     def f(self, t, u, out):
         self.grid[1:-1] = u.reshape(self.case.n - 2, self.nx)
         if self.comoving:
-            advection.comoving_rhs(self.grid, self.case.gamma * t, self.case.dx, self.case.alpha, self.out)
+            advection.comoving_rhs(self.grid, self.rate * t, self.case.dx, self.case.alpha, self.out)
         else:
             advection.advection_diffusion_rhs(self.grid, self.u, self.case.dx, self.case.alpha,
                                               self.scheme, self.out)
@@ -243,7 +242,7 @@ class Grid:
         y = self.row * self.case.dx
         x = self.column * self.case.dx
         if self.comoving:  # the grid's rows move with the flow
-            x = np.mod(x + SCENES[self.case.scene].velocity(self.case, y) * t, self.case.Lx)
+            x = np.mod(x + SCENES[self.case.scene].velocity(self.case, y) * t, self.period)
         return x, y
 
     def counters(self):
@@ -267,7 +266,7 @@ def _result(case, scene, problem, states, attrs):
         T_exact[k, problem.row, column] = exact
         px[k, problem.row, column] = x
         for wall in (0, case.n - 1):  # the plates' rows move rigidly: at their own positions
-            shift = np.mod(wall_x + scene.velocity(case, wall * case.dx) * t, case.Lx)
+            shift = np.mod(wall_x + scene.velocity(case, wall * case.dx) * t, scene.extent(case)[0])
             wall_column = np.mod(np.floor(shift / case.dx + 0.5).astype(np.int64), nx)
             px[k, wall, wall_column] = shift
             T_exact[k, wall, wall_column] = scene.exact(case, shift, np.full(nx, wall * case.dx), t)

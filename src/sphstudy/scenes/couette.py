@@ -138,6 +138,10 @@ class Couette(Scene):
         """y (cm, from the lower plate) of the Gaussian's centre."""
         return 0.5 * case.gap + case.c0y
 
+    def shear_rate(self, case):
+        """du/dy of the flow (s^-1): the strain grows as shear_rate * t."""
+        return case.gamma
+
     def velocity(self, case, y):
         """The flow's x velocity (cm s-1) at heights y (cm)."""
         return case.gamma * (np.asarray(y, dtype=float) - 0.5 * case.gap)
