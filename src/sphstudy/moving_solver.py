@@ -4,15 +4,16 @@ move with the flow (``method: sph``), or a grid scheme with advection (``method:
 
 Nothing is built once for the whole run: each Runge-Kutta stage evaluates the right-hand side at
 its own time (the particles' positions, or the co-moving grid's strain), through the integrator
-record's Butcher tableau (``integrators.runge_kutta``). dt is given, or ``auto``: ``dt_fraction``
-of the smallest of the explicit limits, rounded down to divide every output time:
-- SPH: the stability limit of the operator frozen at strains 0 .. STABILITY_STRAIN (a sheared
-  lattice repeats at every integer strain, and its Laplacian's spectrum at strain s and 1 - s is
-  the same by symmetry, so 0 .. 1/2 spans it), and MAX_STRAIN_PER_STEP / gamma, the step over
-  which the operator may change (SPH has no CFL limit: the particles move exactly);
-- the grid: the advective CFL limit of its scheme (the co-moving grid has none) and the
-  diffusive limit of the central differences (at the strain of t_end on the co-moving grid,
-  whose coefficients grow with it).
+record's Butcher tableau (``integrators.runge_kutta``). dt is given, or ``auto``: the largest step
+that divides every output time and is at most ``dt_fraction`` of the stability limit and at most
+``timestep.MAX_STRAIN_PER_STEP`` of strain where the layout moves. The stability limits:
+- SPH: the operator frozen at strains 0 .. 1/2 (STABILITY_STRAINS; a sheared lattice repeats at
+  every integer strain, and its mirror image at strain -s is the lattice at 1 - s, so 0 .. 1/2
+  spans every layout), the smallest of their explicit limits; SPH has no CFL limit, since the
+  particles move exactly;
+- the grid: the advective CFL limit of its scheme (the co-moving grid has none) and the diffusive
+  limit of the central differences (at the strain of t_end on the co-moving grid, whose
+  coefficients grow with it).
 The fields are stored on the lattice of the plates, (time, y, x): a particle is put at the column
 nearest its position (a row moves rigidly, so no two particles of a row share one), and
 ``x_position`` says where it was; errors are taken at the particles' own positions.
@@ -20,7 +21,8 @@ nearest its position (a row moves rigidly, so no two particles of a row share on
 Both kinds of problem (``Lagrangian``, ``Grid``) give the stepping what it needs: the unknowns'
 start ``u0``, the right-hand side ``f(t, u, out)``, where the unknowns are at time t
 (``positions``), their lattice ``row``, whether the scheme keeps the maximum principle exactly
-(``monotone``), the dt ``limits``, attributes and ``counters`` read after the run.
+(``monotone``), the stability ``limits``, the ``accuracy`` bounds of dt, attributes and
+``counters`` read after the run.
 """
 import math
 import time
