@@ -47,11 +47,34 @@ def test_the_moving_right_hand_side_is_the_frozen_operator_at_its_time(laplacian
     right-hand side at the positions of time t are one operator: f(t, u) = A(t) u + b(t)."""
     case = couette(n=21, laplacian=laplacian, integrator="rk4")
     problem = moving_solver.Lagrangian(case, SCENE)
-    op, _ = problem.operator(case, SCENE, t)
+    op, _ = moving_solver.operator(case, SCENE, problem.particles, t)
     u = np.random.default_rng(3).uniform(-1.0, 1.0, problem.u0.size)
     out = np.empty_like(u)
     problem.f(t, u, out)
     np.testing.assert_allclose(out, op.A @ u + op.b, rtol=0, atol=1e-10 * np.abs(out).max())
+
+
+@pytest.mark.parametrize("laplacian", ["brookshaw", "consistent"])
+def test_the_patch_gives_the_channels_stability_limit(laplacian):
+    """The frozen operator's limit is taken on a small periodic patch (dense eigenvalues): within 1 %
+    of the whole channel's own (Lanczos or Arnoldi on the case's operator), at a sheared strain."""
+    from sphstudy import nonsymmetric, stability
+
+    case = couette(n=41, laplacian=laplacian, integrator="rk4")
+    problem = moving_solver.Lagrangian(case, SCENE)
+    t = 0.3 / case.gamma
+    op, lat = moving_solver.operator(case, SCENE, problem.particles, t)
+    inner = lat.interior
+    start = stability.plane_wave_guess(op.A, lat.x[inner], lat.y[inner], lat.dx,
+                                       SCENE.envelope(case, lat.x[inner], lat.y[inner]))
+    if op.symmetric:
+        whole = stability.dt_limit("rk4", abs(stability.lanczos_extreme(op.A, start, "lowest")))
+    else:
+        whole = nonsymmetric.dt_limit("rk4", nonsymmetric.arnoldi_fastest(op.A, start))
+    support = 2.0 * case.h
+    patch = SCENE.channel(case, moving_solver.PATCH_ROWS, moving_solver.PATCH_COLUMNS, support)
+    patched = moving_solver.explicit_limit(case, moving_solver.operator(case, SCENE, patch, t)[0])
+    assert patched == pytest.approx(whole, rel=0.01)
 
 
 def test_without_flow_the_three_grid_schemes_are_one_diffusion():

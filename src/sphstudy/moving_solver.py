@@ -28,6 +28,7 @@ import math
 import time
 
 import numpy as np
+import scipy.linalg
 
 from . import advection, moving, nonsymmetric, stability
 from .integrators import INTEGRATORS, runge_kutta
@@ -42,10 +43,12 @@ from .timestep import MAX_STRAIN_PER_STEP, dt_from_limit
 
 # The frozen operator's stability limit is sampled at these strains (see the module doc).
 STABILITY_STRAINS = np.linspace(0.0, 0.5, 6)
-# The frozen operators' fastest eigenvalue to this relative tolerance: six per case, where the
-# fixed scenes' one eigenvalue takes 1e-12 (a Ritz value lies inside the spectrum, so the limit
-# may be this fraction optimistic; dt = auto keeps dt_fraction below it).
-LANCZOS_RTOL = 1e-6
+# The frozen operators' spectra are taken on a periodic patch of the channel, this many rows wall to
+# wall and at least this many columns, with the case's spacing, kernel, h and Laplacian: their
+# fastest modes are a few spacings long, so the patch's spectrum edge is the channel's (tested to
+# within 1 %), and its every eigenvalue comes from a dense solver in milliseconds.
+PATCH_ROWS = 21
+PATCH_COLUMNS = 24
 # Band tolerances as for the fixed scenes (solver): tight for the monotone schemes (Brookshaw's
 # positive pair weights, MUSCL's limiter), loose for those that may overshoot legally.
 BAND_TOLERANCE = 1e-9
@@ -134,12 +137,13 @@ class Lagrangian:
         self.row, self.column = p.row[p.evolving], p.column[p.evolving]
         self.monotone = case.laplacian == "brookshaw"
         rate = scene.shear_rate(case)
-        operators = [self.operator(case, scene, s / rate if rate else 0.0)
-                     for s in (STABILITY_STRAINS if rate else [0.0])]
-        frozen = min(_explicit_limit(case, scene, op, lat) for op, lat in operators)
+        columns = max(PATCH_COLUMNS, math.ceil(3.0 * (1.0 + moving.DEFAULT_SKIN) * support / case.dx) + 1)
+        patch = scene.channel(case, PATCH_ROWS, columns, support if case.ghost else 0.0)
+        frozen = min(explicit_limit(case, operator(case, scene, patch, s / rate if rate else 0.0)[0])
+                     for s in (STABILITY_STRAINS if rate else [0.0]))
         self.limits = _dt_limits({"frozen_operator": frozen})
         self.accuracy = {"dt_strain_per_step": MAX_STRAIN_PER_STEP / rate} if rate else {}
-        counts = operators[0][0].neighbours
+        counts = operator(case, scene, p, 0.0)[0].neighbours
         self.attrs = {"n_particles": p.motion.x0.size, "n_interior": p.evolving.size,
                       "n_ghosts": p.motion.x0.size - p.evolving.size - 2 * p.nx,
                       "neighbours_min": int(counts.min()), "neighbours_max": int(counts.max()),
@@ -153,49 +157,45 @@ class Lagrangian:
     def counters(self):
         return {"neighbour_rebuilds": self.heat.verlet.rebuilds}
 
-    def operator(self, case, scene, t):
-        """(the SPH operator frozen at the positions of time t, its lattice): A over the evolving
-        particles, as the fixed scenes' (``operator.fold``, ``restrict``), for its spectrum."""
-        p = self.particles
-        x, y = p.motion.positions(t)
-        reach = KERNELS[case.kernel].support(case.h)
-        needed = np.zeros(x.size, bool)
-        needed[p.evolving] = True
-        pi, pj = moving.periodic_pairs(x, y, p.motion.Lx, reach, needed)
-        # Directed pairs (evolving q, any p) in the fold's form, offsets r = x_q - x_p (minimum image).
-        q_of = np.full(x.size, -1)
-        q_of[p.evolving] = np.arange(p.evolving.size)
-        first, second = np.concatenate([pi, pj]), np.concatenate([pj, pi])
-        keep = q_of[first] >= 0
-        first, second = first[keep], second[keep]
-        order = np.lexsort((second, q_of[first]))
-        first, second = first[order], second[order]
-        rx = x[first] - x[second]
-        rx -= p.motion.Lx * np.round(rx / p.motion.Lx)
-        ry = y[first] - y[second]
-        r = np.hypot(rx, ry)
-        qi = q_of[first]
-        K = LAPLACIANS[case.laplacian](qi, rx, ry, r, KERNELS[case.kernel], case.h, p.volume, case.alpha)
-        held = np.ones(x.size, bool)
-        held[p.evolving] = False
-        width, height = scene.extent(case)
-        lat = Lattice(x=x, y=y, nx=p.nx, ny=case.n, dx=case.dx, L=width, H=height, held=held,
-                      site=np.full(x.size, -1))
-        M, c, neighbours = fold(lat, no_ghosts(), qi, second, K)
-        return restrict(lat, M, c, neighbours, scene.held_temperature(case)), lat
+def operator(case, scene, p, t):
+    """(the SPH operator of the particles ``p`` frozen at their positions of time t, its lattice):
+    A over the evolving particles, as the fixed scenes' (``operator.fold``, ``restrict``)."""
+    x, y = p.motion.positions(t)
+    reach = KERNELS[case.kernel].support(case.h)
+    needed = np.zeros(x.size, bool)
+    needed[p.evolving] = True
+    pi, pj = moving.periodic_pairs(x, y, p.motion.Lx, reach, needed)
+    # Directed pairs (evolving q, any p) in the fold's form, offsets r = x_q - x_p (minimum image).
+    q_of = np.full(x.size, -1)
+    q_of[p.evolving] = np.arange(p.evolving.size)
+    first, second = np.concatenate([pi, pj]), np.concatenate([pj, pi])
+    keep = q_of[first] >= 0
+    first, second = first[keep], second[keep]
+    order = np.lexsort((second, q_of[first]))
+    first, second = first[order], second[order]
+    rx = x[first] - x[second]
+    rx -= p.motion.Lx * np.round(rx / p.motion.Lx)
+    ry = y[first] - y[second]
+    r = np.hypot(rx, ry)
+    qi = q_of[first]
+    K = LAPLACIANS[case.laplacian](qi, rx, ry, r, KERNELS[case.kernel], case.h, p.volume, case.alpha)
+    held = np.ones(x.size, bool)
+    held[p.evolving] = False
+    lat = Lattice(x=x, y=y, nx=p.nx, ny=case.n, dx=case.dx, L=p.nx * p.dx, H=(p.n - 1) * p.dx, held=held,
+                  site=np.full(x.size, -1))
+    M, c, neighbours = fold(lat, no_ghosts(), qi, second, K)
+    return restrict(lat, M, c, neighbours, scene.held_temperature(case)), lat
 
 
-def _explicit_limit(case, scene, op, lat):
-    """The explicit stability limit (s) of ``case.integrator`` for the frozen operator ``op``: from
-    its most negative eigenvalue (Lanczos, symmetric A), or from its fastest complex ones."""
-    inner = lat.interior
-    x, y = lat.x[inner], lat.y[inner]
-    start = stability.plane_wave_guess(op.A, x, y, lat.dx, scene.envelope(case, x, y))
+
+
+def explicit_limit(case, op):
+    """The explicit stability limit (s) of ``case.integrator`` for the frozen operator ``op`` (a
+    patch's: every eigenvalue, from a dense solver)."""
+    dense = op.A.toarray()
     if op.symmetric:
-        fastest = stability.lanczos_extreme(op.A, start, "lowest", rtol=LANCZOS_RTOL)
-        return stability.dt_limit(case.integrator, abs(fastest))
-    values, _ = nonsymmetric.extreme_eigenvalues(op.A, start)
-    return nonsymmetric.dt_limit(case.integrator, values)
+        return stability.dt_limit(case.integrator, abs(scipy.linalg.eigvalsh(dense)[0]))
+    return nonsymmetric.dt_limit(case.integrator, scipy.linalg.eigvals(dense))
 
 
 class Grid:
