@@ -111,7 +111,8 @@ def lattice_factor(jobs):
     from sphstudy.kernels import KERNELS
     from sphstudy.lattice import lattice_factor as S
 
-    lines = ["S(h/dx) = -1/2 sum_j (r_j / h) h W'(r_j) over an infinite unit lattice (`sphstudy.lattice`); "
+    lines = ["On a full square lattice the Brookshaw Laplacian of x^2 + y^2 is 4 S alpha instead of 4 alpha, "
+             "S(h/dx) = -1/2 sum_j (r_j / h) h W'(r_j) over an infinite unit lattice (`sphstudy.lattice`); "
              "1 in the continuum. With ghosts the SPH plate behaves like the exact plate of diffusivity "
              "S alpha (docs/method.md).", "",
              "| h/dx | " + " | ".join(KERNELS) + " |", "|---|" + "---|" * len(KERNELS)]
