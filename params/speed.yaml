@@ -2,7 +2,7 @@
 # SPH (ghosts, the optimum h/dx = 1.28) and the five-point finite-difference reference on the same
 # lattices, each stepped explicitly at the study's dt and with Crank-Nicolson at dt = accurate: the
 # largest of 1, 0.5, 0.25, 0.2, 0.125, 0.1, ... s whose time error stays below the method's space
-# error at every output time, found by each run (README "Speed against error").
+# error at every output time, found by each run (docs/speed.md, "Speed against error").
 name: speed
 fixed:
   h_over_dx: 1.28

@@ -1,4 +1,4 @@
-# Run the study on a SLURM cluster (README, "On a cluster"), from a login node, in a folder on a
+# Run the study on a SLURM cluster (docs/study.md, "On a cluster (SLURM)"), from a login node, in a folder on a
 # file system the compute nodes share:
 #   snakemake --profile profiles/slurm [--configfile params/fine.yaml]
 # Replace the account and partition below with yours. Needs snakemake-executor-plugin-slurm
