@@ -249,21 +249,25 @@ def error_vs_peclet(table, paths):
     fig, axes = plt.subplots(1, len(ns), figsize=(4.2 * len(ns), 4.2), layout="constrained",
                              sharey=True, squeeze=False)
     flowing = frame[frame.peclet > 0]
-    left = flowing.peclet.min() / 3 if len(flowing) else 1.0
+    left = flowing.peclet.min() / 4 if len(flowing) else 1.0  # where Pe = 0 is drawn
     for ax, n in zip(axes[0], ns):
         for k, (scheme, rows) in enumerate(frame[frame.n == n].groupby("scheme")):
-            pe = np.where(rows.peclet > 0, rows.peclet, left)
-            ax.plot(pe, rows.max_abs_error, marker="o", ms=4, color=f"C{k}", label=scheme)
-        ax.axvline(left * 1.7, color="0.6", lw=0.6, ls=":")
+            moving = rows[rows.peclet > 0]
+            ax.plot(moving.peclet, moving.max_abs_error, marker="o", ms=4, color=f"C{k}", label=scheme)
+            still = rows[rows.peclet == 0]
+            ax.plot(np.full(len(still), left), still.max_abs_error, marker="s", ms=4, ls="none",
+                    color=f"C{k}")
+        ax.axvline(left * 2, color="0.6", lw=0.6, ls=":")
         _log_scale(ax, "x")
         _log_scale(ax, "y")
-        ax.set_title(f"n = {n} rows wall to wall")
-        ax.set_xlabel(f"Pe = gamma sigma0^2 / alpha (left of the dotted line: Pe = 0)")
+        ax.set_title(f"n = {n} rows wall to wall", fontsize=9)
+        ax.set_xlabel("Pe = gamma sigma0^2 / alpha")
         ax.grid(alpha=0.3, which="both")
     axes[0][0].set_ylabel("max |error| at t_end [% of Ti]")
     handles, labels = axes[0][0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside lower center", ncols=5, fontsize=8)
-    fig.suptitle("Heat carried by Couette flow: error against the Peclet number", fontsize=10)
+    fig.suptitle("Heat carried by Couette flow: error against the Peclet number at t_end "
+                 "(squares left of the dotted line: Pe = 0, no flow)", fontsize=10)
     _save(fig, paths[1])
 
 
