@@ -4,7 +4,9 @@ import pytest
 
 from sphstudy import couette_exact as ce
 
-DEF = ce.scene_defaults()
+# The scene's defaults (Case's couette parameters) at the study's alpha and t_end.
+DEF = {"gamma": 1.0, "alpha": 1e-3, "sigma0": 1.0, "A": 1.0, "c0x": 10.0, "c0y": 12.5, "Lx": 20.0,
+       "H": 20.0, "t_end": 3.0}
 PARAMS = {k: DEF[k] for k in ("gamma", "alpha", "sigma0", "A", "c0x", "c0y", "Lx", "H")}
 # A second scene where diffusion is not small next to advection (Pe = 0.7 * 1.69 / 0.05 ~ 24).
 STRONG = {**PARAMS, "gamma": 0.7, "alpha": 0.05, "sigma0": 1.3, "A": 2.5, "c0x": 3.0, "c0y": 8.0}
@@ -225,16 +227,17 @@ def test_wall_term_not_monotone_without_shear():
     assert ce._wall_value(8.0, *args) < 0.9 * w8
 
 
-def test_wall_check_accepts_the_defaults_and_refuses_near_walls():
-    args = dict(gamma=PARAMS["gamma"], sigma0=PARAMS["sigma0"], c0y=PARAMS["c0y"],
-                Lx=PARAMS["Lx"], H=PARAMS["H"])
-    w = ce.check_walls(DEF["t_end"], alpha=PARAMS["alpha"], **args)
-    assert 1e-13 < w < 1e-12  # the initial Gaussian alone is 6.1e-13 on y = H
-    with pytest.raises(ValueError, match=r"alpha = 0\.1 .*Pe"):
-        ce.check_walls(DEF["t_end"], alpha=0.1, **args)
-    with pytest.raises(ValueError, match=r"c0y = 17\.0"):
-        ce.check_walls(DEF["t_end"], alpha=PARAMS["alpha"], **{**args, "c0y": 17.0})
-    assert ce.check_walls(DEF["t_end"], alpha=0.1, tol=1e-6, **args) < 1e-6
+def test_the_scene_refuses_a_spot_whose_wall_term_exceeds_its_tolerance():
+    """The scene's check is the wall term against WALL_TOLERANCE: the defaults pass (the initial
+    Gaussian alone is 6.1e-13 on y = H), a spot moved to 1 cm from a plate does not."""
+    from sphstudy import Case, CaseError
+    from sphstudy.scenes.couette import WALL_TOLERANCE
+
+    args = dict(gamma=PARAMS["gamma"], sigma0=PARAMS["sigma0"], c0y=PARAMS["c0y"], Lx=PARAMS["Lx"], H=PARAMS["H"])
+    assert 1e-13 < ce.wall_term(DEF["t_end"], alpha=PARAMS["alpha"], **args) < WALL_TOLERANCE
+    Case(scene="couette", alpha=PARAMS["alpha"], t_end=DEF["t_end"])
+    with pytest.raises(CaseError, match=r"^c0y = 9\.0 cm: the Gaussian reaches the plates"):
+        Case(scene="couette", alpha=PARAMS["alpha"], t_end=DEF["t_end"], c0y=9.0)
 
 
 def test_peclet():

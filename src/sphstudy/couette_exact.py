@@ -20,7 +20,7 @@ not depend on x).
 Walls: the unbounded solution ignores T = 0 on y = 0, H.  The difference between the walled and
 the unbounded solutions solves the same PDE with zero initial data and the unbounded solution's
 (negated) wall values as boundary data, so by the maximum principle it is bounded by the largest
-wall value of the unbounded solution up to time t: ``wall_term``.  ``check_walls`` refuses a scene
+wall value of the unbounded solution up to time t: ``wall_term``; the scene refuses a case
 whose wall term exceeds a tolerance.
 
 numpy only; no imports from the package.
@@ -31,16 +31,6 @@ import numpy as np
 
 # Relative size (to A) below which the neglected images' sum is kept.
 IMAGE_TOL = 1e-16
-# Default wall-term tolerance of check_walls.
-WALL_TOL = 1e-12
-
-
-def scene_defaults():
-    """The scene's defaults (cm, s): Lx = H = 20, sigma0 = 1, c0 = (Lx/2, H/2 + H/8), gamma = 1,
-    A = 1, alpha = 1e-3, t_end = 3."""
-    Lx = H = 20.0
-    return {"gamma": 1.0, "alpha": 1e-3, "sigma0": 1.0, "A": 1.0,
-            "c0x": Lx / 2, "c0y": H / 2 + H / 8, "Lx": Lx, "H": H, "t_end": 3.0}
 
 
 def peclet(gamma, sigma0, alpha):
@@ -172,19 +162,3 @@ def wall_term(t, gamma, alpha, sigma0, c0y, Lx, H, n_grid=2048):
             d = a + r * (b - a)
             fd = f(d)
     return max(best, fc, fd)
-
-
-def check_walls(t_end, gamma, alpha, sigma0, c0y, Lx, H, tol=WALL_TOL):
-    """Return wall_term(t_end, ...) if it is <= tol; raise ValueError otherwise, so a scene whose
-    walls are too near the blob is refused instead of compared with a wrong exact solution."""
-    w = wall_term(t_end, gamma, alpha, sigma0, c0y, Lx, H)
-    if not w <= tol:
-        raise ValueError(
-            f"Couette exact solution refused: its wall term {w:.3g} (largest unbounded value on "
-            f"y = 0 or y = H up to t_end, relative to A) exceeds tol = {tol:g}; parameters "
-            f"t_end = {t_end!r} s, gamma = {gamma!r} s-1, alpha = {alpha!r} cm2 s-1, "
-            f"sigma0 = {sigma0!r} cm, c0y = {c0y!r} cm, H = {H!r} cm, Lx = {Lx!r} cm "
-            f"(Pe = gamma sigma0^2 / alpha = {peclet(gamma, sigma0, alpha) if alpha else math.inf:g});"
-            f" keep the blob farther from the walls (min(c0y, H - c0y) / sqrt(Syy(t_end)) larger)"
-        )
-    return w

@@ -16,9 +16,8 @@ DT_RULES = {
     "accurate": "the largest step whose time error stays below the space error (implicit integrators)",
 }
 # The largest strain per step of dt = auto where the material moves (Lagrangian SPH, the co-moving
-# grid): the operator changes with the layout, and freezing it for a step of strain 0.05 already
-# costs 6-15 % of the consistent Laplacian's error (docs/moving.md), so the step follows the layout
-# at least that finely.
+# grid): the operator changes with the layout, so the step follows the layout at least that
+# finely (docs/moving.md, "Lagrangian SPH").
 MAX_STRAIN_PER_STEP = 0.05
 # Output times and t_end must be whole multiples of dt within this fraction of dt.
 STEP_TOLERANCE = 1e-9
