@@ -11,7 +11,6 @@ import argparse
 import math
 from pathlib import Path
 
-import numpy as np
 
 from record import recorded  # the sibling module (this folder is on sys.path when run)
 from sphstudy.configs import load_study

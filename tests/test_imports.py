@@ -66,7 +66,8 @@ def test_no_module_imports_one_that_imports_it_back():
 def test_the_cycle_finder_finds_a_hidden_function_level_cycle(monkeypatch):
     """Control: a function-level import back into case (the kind that used to dodge a circle)."""
     real = imported
-    monkeypatch.setitem(globals(), "imported", lambda m: real(m) | ({"sphstudy.case"} if m == "sphstudy.parameters" else set()))
+    back = {"sphstudy.parameters": {"sphstudy.case"}}
+    monkeypatch.setitem(globals(), "imported", lambda module: real(module) | back.get(module, set()))
     assert cycle() is not None and "sphstudy.case" in cycle()
 
 

@@ -100,7 +100,8 @@ class Case:
     scene: str = parameter(next(iter(SCENES)), "", "benchmark scene", Choice(SCENES))
     method: str = parameter("sph", "", "spatial method (fd: five-point finite differences with each wall's rule)",
                             Choice(METHODS))
-    n: int = parameter(41, "", "particles across the scene: its width along x (the Couette channel: wall to wall), dx = that / (n - 1)",
+    n: int = parameter(41, "", "particles across the scene: its width along x (the Couette channel: "
+                       "wall to wall), dx = that / (n - 1)",
                        Whole(3, why="particles along x"))
     # Above 8 a particle has over 800 neighbours; no study needs that.
     h_over_dx: float = parameter(

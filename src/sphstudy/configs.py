@@ -4,7 +4,6 @@ every case built (``load_study``), so that a bad config stops with one line befo
 The Snakefile imports this module to plan a study, so it imports neither xarray, pandas nor
 matplotlib (a test checks). The format is in the README ("The study") and params/schema.yaml.
 """
-import dataclasses
 import difflib
 import itertools
 import math

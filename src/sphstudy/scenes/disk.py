@@ -153,7 +153,8 @@ def disk_grid(R, n):
 
 
 def shortley_weller_pairs(lat, alpha, Tb, wall_value=None):
-    """Shortley-Weller five-point pairs on ``disk_grid(R, n)`` (the circle is where its sites end): (qi, pj, K, ghosts) for ``operator.fold``.
+    """Shortley-Weller five-point pairs on ``disk_grid(R, n)`` (the circle is where its sites end):
+    (qi, pj, K, ghosts) for ``operator.fold``.
 
     Along x at site P, with the east arm ending at the neighbour site (theta_e = 1) or, when that
     site is not inside, at the circle theta_e dx away (0 < theta_e <= 1), and the west arm alike:
