@@ -20,7 +20,7 @@ from sphstudy import Case, read_case, solve, write_case
 from sphstudy import integrators
 from sphstudy.cli import CANNOT_WRITE
 from sphstudy.integrators import integrate
-from sphstudy.io import CHECKSUM, TEMP_MARK, CorruptFile, leftovers, verify
+from sphstudy.io import CHECKSUM, TEMP_MARK, CorruptFile, fields_digest, leftovers, verify
 from sphstudy.progress import Progress
 from sphstudy.provenance import git_commit
 from sphstudy.solver import RunFailure, build
@@ -323,7 +323,9 @@ def test_rerun_gives_the_same_checksum_and_records_its_commit(written, tmp_path)
     again = write_case(solve(Case(n=21, t_end=4.0)), tmp_path / "again.nc")
     first, second = read_case(path).attrs, read_case(again).attrs
     assert first["solve_seconds"] != second["solve_seconds"]  # timings differ, fields do not
-    assert first[CHECKSUM] == second[CHECKSUM] and len(first[CHECKSUM]) == 64
+    with netCDF4.Dataset(path) as one, netCDF4.Dataset(again) as other:
+        assert fields_digest(one) == fields_digest(other)
+    assert first[CHECKSUM] != second[CHECKSUM] and len(first[CHECKSUM]) == 64  # timings are sealed
     assert first["sphstudy_commit"] == git_commit()
 
 

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import cost
+from .io import TEMP_SUFFIX_BYTES
 from .kernels import KERNELS
 from .laplacians import LAPLACIANS
 from .parameters import CaseError, Choice, Flag, Number, Whole, canonical, is_number, parameter, setting
@@ -22,6 +23,14 @@ from .timestep import DT_RULES, check_step_multiple, common_divisor
 
 # The paper's output times (s); with times=None a case reports those up to t_end, and t_end.
 PAPER_TIMES = (1.0, 4.0, 8.0)
+# The smallest nonzero |temperature| (degree_Celsius), the reciprocal of the largest (1e100): the
+# squares of the errors stay normal floats, where a subnormal Ti (1e-320) loses its digits.
+TINY_TEMPERATURE = 1e-100
+TINY_WHY = ("below it its square (the RMS error's) underflows, and a subnormal one loses its digits; "
+            "choose another unit")
+# The longest case name (bytes): a file name holds 255 (Linux's NAME_MAX), less '.nc' and the
+# temporary suffix of an atomic write (io.TEMP_SUFFIX_BYTES), the same on every machine.
+MAX_NAME_BYTES = 255 - len(".nc") - TEMP_SUFFIX_BYTES
 
 @dataclass(frozen=True)
 class NumberOrRule(Number):
@@ -66,7 +75,10 @@ class Times:
         if value is None:
             times = list(default_times(case.t_end))
         else:
-            given = list(np.atleast_1d(np.asarray(value, dtype=object)))
+            given = list(np.atleast_1d(np.asarray(value, dtype=object)).ravel())
+            if not given:
+                raise CaseError(f"<<{name}>> = {value!r}: no output times; give at least one in "
+                                f"(0, t_end] or leave {name} out (the paper's times up to t_end)")
             if not all(is_number(t) for t in given):
                 raise CaseError(f"<<{name}>> = {value!r}: must be a list of numbers (s), not text "
                                 "or true/false")
@@ -137,19 +149,24 @@ class Case:
     R: float = parameter(5.0, "cm", "disk radius", Number(1e-6, 1e6, closed_below=True, closed_above=True))
     alpha: float = parameter(1.0, "cm2 s-1", "thermal diffusivity",
                              Number(1e-8, 1e8, closed_below=True, closed_above=True))
-    # |Ti| and |Tb| up to 1e100, so that Ti - Tb and the error's squares stay finite.
+    # |Ti| and |Tb| up to 1e100, so that Ti - Tb and the error's squares stay finite; a nonzero one
+    # from 1e-100 on, so that they stay normal floats (1e-200 > 2.2e-308), not subnormal ones whose
+    # digits underflow away (``TINY_TEMPERATURE``).
     Ti: float = parameter(100.0, "degree_Celsius", "initial temperature",
                           Number(-1e100, 1e100, closed_below=True, closed_above=True,
-                                 nonzero="errors are in percent of Ti"))
+                                 nonzero="errors are in percent of Ti", smallest=TINY_TEMPERATURE,
+                                 why_smallest=TINY_WHY))
     Tb: float = parameter(0.0, "degree_Celsius", "wall temperature",
-                          Number(-1e100, 1e100, closed_below=True, closed_above=True))
+                          Number(-1e100, 1e100, closed_below=True, closed_above=True,
+                                 smallest=TINY_TEMPERATURE, why_smallest=TINY_WHY))
     # The convective walls' data (scene convective_plate; the scene bounds the Biot number hc L / k).
     k: float = parameter(1.0, "W cm-1 K-1", "thermal conductivity (convective walls)",
                          Number(1e-6, 1e6, closed_below=True, closed_above=True))
     hc: float = parameter(0.1, "W cm-2 K-1", "heat transfer coefficient of the convective walls",
                           Number(1e-6, 1e6, closed_below=True, closed_above=True))
     T_inf: float = parameter(0.0, "degree_Celsius", "ambient temperature of the convective walls",
-                             Number(-1e100, 1e100, closed_below=True, closed_above=True))
+                             Number(-1e100, 1e100, closed_below=True, closed_above=True,
+                                    smallest=TINY_TEMPERATURE, why_smallest=TINY_WHY))
     dt_fraction: float = parameter(0.5, "1", "with dt auto, dt is this fraction of the exact stability limit",
                                    Number(0.0), used_only_if=(lambda case: case.dt_rule == "auto", "<<dt=auto>>"))
     allow_unstable: bool = parameter(False, "", "run a dt above the exact stability limit instead of "
@@ -172,6 +189,9 @@ class Case:
         SCENES[self.scene].check(self)
         self._check_unused_parameters()
         self._check_wall_smoothing()
+        self._check_something_conducts()
+        self._check_consistent_reach()
+        self._check_name_length()
         cost.check_steps(self)
         if self.dt_rule is None:
             for t in self.times:
@@ -187,6 +207,51 @@ class Case:
                 f"(the kernel's support must exceed dx to reach any neighbour); with "
                 f"{setting('h_over_dx', self.h_over_dx)} and {setting('kernel', self.kernel)} the allowed "
                 f"range is ({low / self.h_over_dx:g}, {PARAMETERS['h_wall_ratio'].check.high:g}]")
+
+    def _check_something_conducts(self):
+        """Ti equal to the scene's wall temperature (``held_temperature``: Tb, or T_inf on the
+        convective plate) is no case: nothing conducts, the exact solution is Ti everywhere and the
+        band of the maximum principle has no width."""
+        held = SCENES[self.scene].held_temperature(self)
+        if self.Ti == held:
+            wall = next(name for name in ("Tb", "T_inf") if name in SCENES[self.scene].uses)
+            raise CaseError(f"<<Ti>> = {self.Ti!r} equals <<{wall}>> = {held!r}: with the initial and "
+                            "wall temperatures equal nothing conducts (the exact solution is Ti "
+                            "everywhere); make them differ")
+
+    def _check_consistent_reach(self):
+        """The consistent Laplacian fits five derivatives: on the lattice the kernel must reach the
+        diagonal neighbours at sqrt(2) dx, so h/dx > sqrt(2) / support factor (consistent.py: 1/sqrt(2)
+        for the cubic spline and Wendland C2). That is necessary, not sufficient: a fit whose moment
+        matrix is ill conditioned (the quintic just above its bound, where its weight is ~1e-12;
+        jittered particles; a smaller h at the walls) is still refused when the case runs."""
+        if self.method != "sph" or self.laplacian != "consistent":
+            return
+        factor = KERNELS[self.kernel].support_factor
+        low = math.sqrt(2.0) / factor
+        if not self.h_over_dx > low:
+            raise CaseError(
+                f"<<h_over_dx>> = {self.h_over_dx!r} with <<laplacian=consistent>> and "
+                f"{setting('kernel', self.kernel)} must exceed sqrt(2) / {factor:g} = {low:.4g}: below it "
+                "the kernel does not reach the diagonal neighbours and the fit's moment matrix is singular")
+
+    def _check_name_length(self):
+        """A case name longer than MAX_NAME_BYTES cannot be a file name: refused, naming the
+        parameters that make it long. (A hash of the long part would shorten it, but then a name no
+        longer says its case: ``names.case_from_name``, which batches and Snakemake rely on, could not
+        read it back.) The default case of each scene, built by ``changes``, is short."""
+        if all(getattr(self, name) == (default_times(self.t_end) if name == "times" else declared.default)
+               for name, declared in PARAMETERS.items() if name != "scene"):
+            return
+        size = len(self.name().encode())
+        if size > MAX_NAME_BYTES:
+            items = sorted(((len(name_item(name, value).encode()), name)
+                            for name, value in self.changes().items() if PARAMETERS[name].in_name),
+                           reverse=True)[:3]
+            longest = ", ".join(f"<<{name}>> ({length} bytes)" for length, name in items)
+            raise CaseError(f"the case name has {size} bytes, over the {MAX_NAME_BYTES} a case file's "
+                            f"name can hold; its longest parts: {longest}: give them fewer digits or "
+                            "values")
 
     def uses(self, name):
         """(whether parameter ``name`` changes this case's result, when it does as message text):

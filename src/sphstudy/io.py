@@ -1,4 +1,5 @@
-"""netCDF files: atomic writes sealed with a checksum of their fields, and reading back with xarray.
+"""netCDF files: atomic writes sealed with a checksum of their whole content (every variable and
+every attribute), and reading back with xarray.
 
 A case's content travels as ``CaseData`` (xarray's constructor form) and is written with netCDF4
 directly, so that a study job never imports xarray and pandas (a large part of its start-up); xarray
@@ -24,20 +25,30 @@ from pathlib import Path
 
 import numpy as np
 
-# The global attribute holding the sha256 of a file's variables (``fields_digest``).
-CHECKSUM = "fields_sha256"
+# The global attribute holding the sha256 of a file's whole content (``content_digest``): every
+# variable, every variable's attributes and every global attribute but itself.
+CHECKSUM = "sha256"
+# The attribute older versions sealed with: a digest of the variables only (attributes could be
+# edited unseen). A file that has it and not CHECKSUM is reported as needing a rerun.
+FIELDS_ONLY_CHECKSUM = "fields_sha256"
 # What a temporary file's name adds to its target's: TEMP_MARK, the writer's host and pid (a process
 # on another machine sharing the folder cannot be checked, so its files are never removed from here)
 # and a random token.
 TEMP_MARK = ".sphstudy-tmp-"
-_HOST = re.sub(r"[^A-Za-z0-9.-]", "_", socket.gethostname())
+# The host is cut to HOST_CHARS characters so that the temporary name's length is bounded
+# (``TEMP_SUFFIX_BYTES``): case names can then be limited once, whatever the machine.
+HOST_CHARS = 24
+_HOST = re.sub(r"[^A-Za-z0-9.-]", "_", socket.gethostname())[:HOST_CHARS]
+# The most bytes a temporary name adds to its target's: the mark, host, '-', pid (Linux's
+# largest pid has 7 digits), '-', 8 hex digits.
+TEMP_SUFFIX_BYTES = len(TEMP_MARK) + HOST_CHARS + 1 + 7 + 1 + 8
 _TEMP_NAME = re.compile(
     rf"^(?P<target>.+){re.escape(TEMP_MARK)}(?P<host>[A-Za-z0-9._-]+)-(?P<pid>\d+)-[0-9a-f]{{8}}$")
 
 
 class CorruptFile(ValueError):
-    """A file that is missing, not a readable netCDF (case) file, or whose fields do not match their
-    checksum; the message is one line naming it."""
+    """A file that is missing, not a readable netCDF (case) file, or whose content does not match
+    its checksum; the message is one line naming it."""
 
 
 class Terminated(BaseException):
@@ -104,7 +115,7 @@ def _dims(dims):
 
 def write_case(data, path):
     """Write ``data`` (a ``CaseData`` or an xarray Dataset) to ``path`` atomically (``atomic_path``),
-    sealed with the checksum of its variables."""
+    sealed with the checksum of its content (``seal``)."""
     with atomic_path(path) as tmp:
         if isinstance(data, CaseData):
             data.write_netcdf(tmp)
@@ -153,17 +164,54 @@ def _umask():
 
 
 def seal(path):
-    """Store the checksum of the variables of the netCDF file at ``path`` in it."""
+    """Store the checksum of the whole content of the netCDF file at ``path`` in it
+    (``content_digest``)."""
     import netCDF4
 
     with netCDF4.Dataset(path, "a") as nc:
-        nc.setncattr(CHECKSUM, fields_digest(nc))
+        if FIELDS_ONLY_CHECKSUM in nc.ncattrs():  # carried over from an older file's dataset
+            nc.delncattr(FIELDS_ONLY_CHECKSUM)
+        nc.setncattr(CHECKSUM, content_digest(nc))
+
+
+def content_digest(nc):
+    """sha256 (hex) of an open ``netCDF4.Dataset``: every global attribute but CHECKSUM (the
+    parameters, status, outcome, limits, timings, versions), then every variable (``fields_digest``)
+    with its attributes, each in name order. Nothing of a file is outside it but the checksum itself:
+    timings and run metadata are sealed too, since a study's table holds them (timing figures,
+    speed against error). A rerun of a case has the same fields (``fields_digest``) but, through its
+    timings and date, another checksum."""
+    digest = hashlib.sha256()
+    _update_attributes(digest, "", {key: nc.getncattr(key) for key in nc.ncattrs() if key != CHECKSUM})
+    digest.update(fields_digest(nc).encode())
+    for name in sorted(nc.variables):
+        variable = nc.variables[name]
+        _update_attributes(digest, name, {key: variable.getncattr(key) for key in variable.ncattrs()})
+    return digest.hexdigest()
+
+
+def _update_attributes(digest, owner, attrs):
+    """Feed ``attrs`` ({name: value}) of variable ``owner`` ('' for the file) to ``digest``: each
+    name, type, shape and value, in name order, so no two different sets give the same bytes."""
+    for key in sorted(attrs):
+        value = attrs[key]
+        if isinstance(value, str):
+            kind, data, shape = "str", value.encode("utf-8", "surrogatepass"), ()
+        else:
+            array = np.asarray(value)
+            if array.dtype.kind in "OU":
+                kind, data = "strs", "\0".join(map(str, array.ravel())).encode("utf-8", "surrogatepass")
+            else:
+                kind, data = array.dtype.str, np.ascontiguousarray(array).tobytes()
+            shape = array.shape
+        digest.update(f"attr\0{owner}\0{key}\0{kind}\0{shape}\0{len(data)}\0".encode())
+        digest.update(data)
 
 
 def fields_digest(nc):
     """sha256 (hex) of every variable of an open ``netCDF4.Dataset`` as stored (no masking or
-    scaling): name, type, shape and values, in name order. Attributes are left out: they hold the
-    timings, so a rerun of a case gives the same digest."""
+    scaling): name, type, shape and values, in name order: what a rerun of a case reproduces bit
+    for bit (``content_digest`` seals it with the attributes)."""
     digest = hashlib.sha256()
     for name in sorted(nc.variables):
         variable = nc.variables[name]
@@ -180,23 +228,32 @@ def fields_digest(nc):
 
 def verify(path):
     """Raise ``CorruptFile`` (one line naming ``path``) unless the netCDF file at ``path`` is
-    readable and its variables match the checksum stored when it was written."""
+    readable and its content (variables and attributes) matches the checksum stored when it was
+    written. A file sealed by an older sphstudy (its fields only) is reported as needing a rerun."""
     import netCDF4
 
+    if Path(path).is_dir():
+        raise CorruptFile(f"{path}: is a folder, not a netCDF file")
     try:
         with netCDF4.Dataset(path) as nc:
-            stored = nc.__dict__.get(CHECKSUM)
-            actual = fields_digest(nc)
+            attrs = nc.ncattrs()
+            stored = nc.getncattr(CHECKSUM) if CHECKSUM in attrs else None
+            old = FIELDS_ONLY_CHECKSUM in attrs
+            actual = content_digest(nc)
     except FileNotFoundError:
         raise
     except (OSError, RuntimeError) as error:
         raise CorruptFile(f"{path}: not a readable netCDF file ({error})") from None
+    if stored is None and old:
+        raise CorruptFile(f"{path}: sealed by an older sphstudy ({FIELDS_ONLY_CHECKSUM} covers its "
+                          f"fields, not its parameters and status); rerun its case")
     if stored is None:
         raise CorruptFile(f"{path}: not a sealed sphstudy file (no {CHECKSUM} attribute: written "
                           f"before checksums, or not by sphstudy); rerun what made it")
     if stored != actual:
-        raise CorruptFile(f"{path}: its fields do not match their checksum {CHECKSUM} (the file was "
-                          f"changed or damaged after it was written); rerun its case")
+        raise CorruptFile(f"{path}: its content does not match its checksum {CHECKSUM} (a field or "
+                          f"an attribute was changed, or the file damaged, after it was written); "
+                          f"rerun its case")
 
 
 def read_case(path):

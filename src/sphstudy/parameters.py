@@ -147,7 +147,8 @@ class Whole:
 class Number:
     """A number (not text, not a boolean) within (low, high), each end open unless closed_...,
     stored as a float. ``low`` may depend on other parameters: a function of the case, then named
-    ``low_text`` and checked after ``needs``. ``nonzero``: why 0 is refused, if it is."""
+    ``low_text`` and checked after ``needs``. ``nonzero``: why 0 is refused, if it is. ``smallest``:
+    nonzero magnitudes below it are refused (``why_smallest`` says why)."""
 
     low: float
     high: float = math.inf
@@ -157,6 +158,8 @@ class Number:
     low_text: str = None
     needs: tuple = ()
     nonzero: str = ""
+    smallest: float = 0.0
+    why_smallest: str = ""
 
     def check(self, case, declared, value):
         name = declared.name
@@ -170,6 +173,9 @@ class Number:
             raise CaseError(f"<<{name}>> = {value!r}: {self._range(f'{low:g}')}{unit}{reason}")
         if self.nonzero and number == 0.0:
             raise CaseError(f"<<{name}>> = {value!r}: {self.nonzero}, so {name} must not be 0")
+        if number != 0.0 and abs(number) < self.smallest:
+            raise CaseError(f"<<{name}>> = {value!r}: a nonzero |{name}| must be >= {self.smallest:g}"
+                            f"{': ' + self.why_smallest if self.why_smallest else ''}")
         return number
 
     def _range(self, low):
@@ -183,6 +189,8 @@ class Number:
     def allowed(self):
         low = self.low_text or f"{self.low:g}"
         text = self._interval(low) if math.isfinite(self.high) else f"> {low}"
+        if self.smallest:
+            text += f", |value| >= {self.smallest:g}" + ("" if self.nonzero else " or 0")
         return text + (", not 0" if self.nonzero else "")
 
     parse = _reader(float, "a number")

@@ -13,11 +13,13 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
+from .case import PARAMETERS as CASE_PARAMETERS
 from .case import UNITS, Case
 from .parameters import CaseError, canonical
 from .configs import NOTE_KEYS, PARAMETERS, fills_product
 from .io import CorruptFile, atomic_path, seal, verify
 from .grid_optimum import OPTIMUM_VARIABLES, optimum_frame, with_optimum
+from .names import case_from_name
 
 # Per-time errors of every case file (docs/method.md, "Errors"), percent of Ti.
 ERRORS = ("centre_error", "max_abs_error", "rms_error")
@@ -59,16 +61,22 @@ def load_runs(folder):
     return read_runs(paths)
 
 
-def read_runs(paths):
+def read_runs(paths, expected=None):
     """One row per case file and output time: ``path``, ``case`` (its canonical name), every Case
     parameter (``method`` and ``integrator`` among them: select SPH, FD or an integrator's rows
     with them), ``status``, ``time``, the per-time errors (percent), then every other scalar
     attribute (timings, stability limits, neighbour counts, versions, a failure's ``reason``).
     A failure record (status "unstable" or "refused") gives rows with NaN errors and timings.
-    Raises StudyFileError, naming the path, for a file that is missing, not readable netCDF, or
-    not a sphstudy case file. ``frame.attrs["per_time"]`` names the per-time columns."""
+
+    Each file must hold the case it is said to hold: ``expected[k]`` (a Case, e.g. a config's) for
+    ``paths[k]`` when given, else the case its file name reads as (``case_from_name``), if it reads
+    as one; every parameter of the Case rebuilt from the file's attributes is compared
+    (``check_holds``). Raises StudyFileError, naming the path, for a file that is missing, not
+    readable netCDF, not a sphstudy case file, damaged or edited (its checksum), or holding another
+    case. ``frame.attrs["per_time"]`` names the per-time columns."""
     rows, per_time = [], list(ERRORS)
-    for path in paths:
+    expected = [None] * len(paths) if expected is None else list(expected)
+    for path, said in zip(paths, expected):
         with _open(path, "rerun its case") as ds:
             if not (str(ds.attrs.get("title", "")).startswith(CASE_TITLE) and "status" in ds.attrs):
                 raise StudyFileError(f"{path}: not a sphstudy case file (no title '{CASE_TITLE}<name>' "
@@ -78,6 +86,7 @@ def read_runs(paths):
                 case = Case(**{name: _plain(ds.attrs[name]) for name in PARAMETERS if name in ds.attrs})
             except CaseError as error:
                 raise StudyFileError(f"{path}: its parameters are not a valid case: {error}") from None
+            check_holds(path, case, said)
             series = {name: ds[name].values for name in ds.data_vars if ds[name].dims == ("time",)}
             times = ds["time"].values if "time" in ds.coords else case.times
             common = {"path": str(path), "case": case.name(), **case.parameters(),
@@ -93,6 +102,30 @@ def read_runs(paths):
     frame = frame.reindex(columns=leading + [c for c in frame.columns if c not in leading])
     frame.attrs["per_time"] = per_time
     return frame
+
+
+def check_holds(path, case, expected=None):
+    """Raise StudyFileError (one line naming ``path`` and the first differing parameter) unless the
+    file at ``path``, whose attributes give ``case``, holds ``expected`` (None: the case its file name
+    reads as; a name that is no case name, e.g. one given to ``sphstudy run -o``, says nothing).
+    Every parameter is compared but those no name holds (``allow_large``: a permission to run,
+    which a batch grants, not part of a result)."""
+    said_by = "the config" if expected is not None else "its file name"
+    if expected is None:
+        try:
+            expected = case_from_name(Path(path).stem)
+        except CaseError:
+            return
+    for name, declared in CASE_PARAMETERS.items():
+        if declared.in_name and getattr(case, name) != getattr(expected, name):
+            raise StudyFileError(
+                f"{path}: holds another case than {said_by} says ({expected.name()}): {name} = "
+                f"{_shown(getattr(case, name))} in the file, {_shown(getattr(expected, name))} expected; "
+                "rerun its case")
+
+
+def _shown(value):
+    return ("true" if value else "false") if isinstance(value, bool) else canonical(value)
 
 
 def _open(path, remedy):
@@ -132,7 +165,7 @@ def build_table(study, cases_dir):
         more = ", ..." if len(missing) > MISSING_NAMED else ""
         raise StudyFileError(f"{len(missing)} of {len(paths)} case files missing in {cases_dir}: "
                              f"{', '.join(missing[:MISSING_NAMED])}{more}; run their cases first")
-    runs = read_runs(paths)
+    runs = read_runs(paths, expected=study.cases)
     return with_optimum(make_table(runs, study.axes, study.notes))
 
 
@@ -148,6 +181,12 @@ def make_table(runs, axes, notes=None):
     common to every case, become global attributes.
     """
     runs = runs.copy()
+    paths = runs.drop_duplicates(["case", "path"]) if "path" in runs else runs.iloc[:0]
+    twice = paths[paths.duplicated("case", keep=False)]
+    if len(twice):
+        first = twice[twice.case == twice.case.iloc[0]]
+        raise StudyFileError(f"{', '.join(first.path)}: hold the same case {first.case.iloc[0]}; "
+                             "keep one of them")
     for key in NOTE_KEYS:
         if notes and any(key in note for note in notes.values()):
             runs[key] = [notes.get(name, {}).get(key, "") for name in runs["case"]]
