@@ -105,6 +105,9 @@ def run(paths, jobs=1, log=sys.stdout):
     the number of such cases."""
     paths = [str(path) for path in paths]
     for path in paths:  # every name is checked before any case runs
+        if Path(path).suffix != ".nc":
+            raise CaseError(f"{path}: a case file's name is <case name>.nc (netCDF), e.g. "
+                            "plate_n41_h1.28_ghost1.nc")
         case_from_name(Path(path).stem, allow_large=True)
     start = time.perf_counter()
     if jobs > 1 and len(paths) > 1:

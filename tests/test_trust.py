@@ -1,0 +1,247 @@
+"""Nothing wrong accepted as right: a file holds the case its name says, its checksum covers its
+attributes, and cases that are not cases are refused when they are planned."""
+import math
+
+import netCDF4
+import pytest
+import xarray as xr
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+from sphstudy import Case, CaseError, write_case
+from sphstudy.case import MAX_NAME_BYTES, PARAMETERS
+from sphstudy.cli import case_from_args, main, parser
+from sphstudy.configs import load_study
+from sphstudy.io import CHECKSUM, FIELDS_ONLY_CHECKSUM, CorruptFile, content_digest, fields_digest, verify
+from sphstudy.kernels import KERNELS
+from sphstudy.names import case_from_name, cli_args
+from sphstudy.scenes import SCENES
+from sphstudy.solver import case_attributes
+from sphstudy.table import StudyFileError, build_table, load_runs, read_runs
+
+
+def _record(case, path, **attrs):
+    """A failure record of ``case`` (its parameters and status, no fields) written to ``path``."""
+    data = xr.Dataset(attrs={"title": f"sphstudy case {case.name()}", **case_attributes(case),
+                             "status": "unstable", "reason": "dt too large", **attrs})
+    return write_case(data, path)
+
+
+def _one_line(text, *words):
+    assert "\n" not in text.strip() and "Traceback" not in text
+    for word in words:
+        assert word in text
+
+
+TINY = dict(n=11, t_end=1.0, dt=0.01, times=(0.5,))
+
+
+# -- 1. every file holds the case its name says ---------------------------------------------------
+
+def test_a_plate_written_under_a_disks_name_is_refused_by_the_table(tmp_path):
+    study = load_study({"name": "t", "cases": [{"scene": "disk", **TINY, "times": [0.5]}]})
+    (disk,) = study.cases
+    path = _record(Case(**TINY), tmp_path / f"{disk.name()}.nc")
+    with pytest.raises(StudyFileError) as caught:
+        build_table(study, tmp_path)
+    _one_line(str(caught.value), str(path), "scene = plate", "disk")
+
+
+@pytest.mark.parametrize("changed, first", [({"n": 21}, "n = 11"), ({"Ti": 50.0}, "Ti = 100")])
+def test_a_file_whose_name_says_another_case_is_refused(tmp_path, changed, first):
+    said = Case(**{**TINY, **changed})
+    _record(Case(**TINY), tmp_path / f"{said.name()}.nc")
+    with pytest.raises(StudyFileError) as caught:
+        load_runs(tmp_path)
+    _one_line(str(caught.value), f"{said.name()}.nc", first)
+
+
+def test_an_attribute_edited_and_resealed_is_still_caught_by_the_name(tmp_path):
+    case = Case(**TINY)
+    path = _record(case, tmp_path / f"{case.name()}.nc")
+    with netCDF4.Dataset(path, "a") as nc:
+        nc.setncattr("Ti", 50.0)
+        nc.setncattr(CHECKSUM, content_digest(nc))  # a forger who knows the seal
+    verify(path)
+    with pytest.raises(StudyFileError, match="Ti = 50"):
+        read_runs([path])
+
+
+def test_a_file_holding_its_named_case_is_read(tmp_path):
+    case = Case(**TINY)
+    path = _record(case, tmp_path / f"{case.name()}.nc")
+    runs = read_runs([path], expected=[case])
+    assert set(runs.case) == {case.name()}
+
+
+def test_two_files_of_one_case_are_one_line(tmp_path):
+    case = Case(**TINY)
+    _record(case, tmp_path / f"{case.name()}.nc")
+    (tmp_path / "copy.nc").symlink_to(tmp_path / f"{case.name()}.nc")
+    from sphstudy.table import make_table
+    with pytest.raises(StudyFileError) as caught:
+        make_table(load_runs(tmp_path), ["n"])
+    _one_line(str(caught.value), "copy.nc", "same case")
+
+
+def _scene_cases(scene):
+    """Valid-looking cases of ``scene``: every parameter the scene and its methods use, each its
+    default or a drawn value."""
+    uses = SCENES[scene].uses
+    maybe = lambda name, values: st.one_of(st.just(PARAMETERS[name].default), values)  # noqa: E731
+    fields = dict(
+        method=maybe("method", st.just("fd")),
+        n=st.integers(3, 60),
+        h_over_dx=st.floats(0.5, 8.0),
+        h_wall_ratio=maybe("h_wall_ratio", st.floats(0.7, 4.0)),
+        h_blend=maybe("h_blend", st.floats(0.5, 10.0)),
+        ghost=st.booleans(),
+        kernel=st.sampled_from(sorted(KERNELS)),
+        laplacian=st.sampled_from(["brookshaw", "consistent"]),
+        integrator=st.sampled_from(["euler", "leapfrog", "rk4", "crank_nicolson", "backward_euler"]),
+        dt=st.sampled_from([0.001, 0.01, 0.25, "auto", "accurate"]),
+        t_end=st.sampled_from([0.5, 1.0, 2.0, 8.0]),
+        times=st.sampled_from([None, (0.5,), (0.25, 0.5), (0.5, 1.0)]),
+        alpha=maybe("alpha", st.floats(1e-2, 1e2)),
+        Ti=st.floats(-1e3, 1e3).filter(lambda t: abs(t) > 1e-3),
+        dt_fraction=maybe("dt_fraction", st.floats(0.01, 2.0)),
+        allow_unstable=st.booleans(),
+        jitter=maybe("jitter", st.floats(0.0, 0.49)),
+        seed=maybe("seed", st.integers(0, 2**63 - 1)),
+        allow_large=st.booleans(),
+    )
+    if "L" in uses:
+        fields["L"] = maybe("L", st.floats(1.0, 100.0))
+    if "R" in uses:
+        fields["R"] = maybe("R", st.floats(0.1, 100.0))
+    for name in ("Tb", "T_inf"):
+        if name in uses:
+            fields[name] = maybe(name, st.floats(-1e3, 1e3))
+    for name in ("k", "hc"):
+        if name in uses:
+            fields[name] = maybe(name, st.floats(0.05, 5.0))
+    return st.fixed_dictionaries(fields)
+
+
+@pytest.mark.parametrize("scene", sorted(SCENES))
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.filter_too_much,
+                                                                  HealthCheck.too_slow])
+@given(data=st.data())
+def test_the_command_line_of_a_case_gives_it_back(scene, data):
+    given_ = data.draw(_scene_cases(scene))
+    if "L" in given_:
+        given_["H"] = given_["L"]  # a whole multiple of dx
+    try:
+        case = Case(scene=scene, **given_)
+    except CaseError:
+        assume(False)
+    assert case_from_args(parser().parse_args(["run", *cli_args(case)])) == case
+    assert case_from_name(case.name(), allow_large=case.allow_large) == case
+
+
+# -- 2. attributes inside the checksum -------------------------------------------------------------
+
+@pytest.mark.parametrize("name, value", [("Ti", 50.0), ("status", "completed"), ("n", 21),
+                                         ("solve_seconds", 0.0)])
+def test_an_edited_attribute_fails_the_checksum(tmp_path, capsys, name, value):
+    case = Case(**TINY)
+    path = _record(case, tmp_path / f"{case.name()}.nc", solve_seconds=1.5)
+    verify(path)
+    with netCDF4.Dataset(path, "a") as nc:
+        nc.setncattr(name, value)
+    with pytest.raises(CorruptFile) as caught:
+        verify(path)
+    _one_line(str(caught.value), str(path), CHECKSUM)
+    assert main(["info", str(path)]) == 2
+    assert "checksum: FAILED" in capsys.readouterr().out
+    with pytest.raises(StudyFileError):
+        load_runs(tmp_path)
+
+
+def test_an_edited_variable_attribute_fails_the_checksum(tmp_path):
+    ds = xr.Dataset({"T": ("x", [1.0, 2.0], {"units": "degree_Celsius"})}, attrs={"title": "t"})
+    path = write_case(ds, tmp_path / "f.nc")
+    with netCDF4.Dataset(path, "a") as nc:
+        nc.variables["T"].setncattr("units", "K")
+        assert fields_digest(nc)  # the values themselves are unchanged
+    with pytest.raises(CorruptFile):
+        verify(path)
+
+
+def test_a_file_sealed_over_its_fields_only_needs_a_rerun(tmp_path):
+    case = Case(**TINY)
+    path = _record(case, tmp_path / f"{case.name()}.nc")
+    with netCDF4.Dataset(path, "a") as nc:  # as older sphstudy versions sealed
+        nc.delncattr(CHECKSUM)
+        nc.setncattr(FIELDS_ONLY_CHECKSUM, fields_digest(nc))
+    with pytest.raises(CorruptFile) as caught:
+        verify(path)
+    _one_line(str(caught.value), str(path), "older sphstudy", "rerun its case")
+
+
+# -- 3. Ti = the wall temperature; subnormal temperatures ------------------------------------------
+
+@pytest.mark.parametrize("scene", sorted(SCENES))
+def test_ti_equal_to_the_wall_temperature_is_not_a_case(scene):
+    wall = next(name for name in ("Tb", "T_inf") if name in SCENES[scene].uses)
+    fine = Case(scene=scene, **{wall: 25.0})
+    assert SCENES[scene].held_temperature(fine) == 25.0  # the parameter is the scene's wall
+    with pytest.raises(CaseError) as caught:
+        Case(scene=scene, Ti=25.0, **{wall: 25.0})
+    _one_line(str(caught.value), "Ti", wall)
+
+
+@pytest.mark.parametrize("name", ["Ti", "Tb", "T_inf"])
+@pytest.mark.parametrize("value", [1e-320, -5e-324, 1e-101, -2.2e-308])
+def test_tiny_nonzero_temperatures_are_refused(name, value):
+    scene = "convective_plate" if name == "T_inf" else "plate"
+    with pytest.raises(CaseError) as caught:
+        Case(scene=scene, **{name: value})
+    _one_line(str(caught.value), name, "1e-100")
+    assert Case(scene=scene, **{name: 1e-100 if name != "Ti" else -1e-100}).name()
+
+
+# -- 4. refused at planning ------------------------------------------------------------------------
+
+@pytest.mark.parametrize("kernel", sorted(KERNELS))
+def test_the_consistent_laplacian_needs_the_diagonal_neighbours(kernel):
+    reach = math.sqrt(2.0) / KERNELS[kernel].support_factor  # the diagonal neighbour at sqrt(2) dx
+    low = max(reach, 1.0 / KERNELS[kernel].support_factor)
+    with pytest.raises(CaseError) as caught:
+        Case(laplacian="consistent", kernel=kernel, h_over_dx=reach)
+    _one_line(str(caught.value), "h_over_dx", "consistent")
+    Case(laplacian="consistent", kernel=kernel, h_over_dx=low * (1 + 1e-9))
+    Case(laplacian="brookshaw", kernel=kernel, h_over_dx=reach * 1.001)
+
+
+def test_empty_output_times_are_one_line():
+    with pytest.raises(CaseError) as caught:
+        Case(times=[])
+    _one_line(str(caught.value), "times")
+
+
+def test_a_name_too_long_for_a_file_is_refused_and_the_longest_allowed_is_written(tmp_path):
+    times = [round(0.001 * k, 3) for k in range(1, 200)]
+    for count in range(1, len(times)):
+        try:
+            case = Case(times=times[:count])
+        except CaseError as error:
+            _one_line(str(error), "times", str(MAX_NAME_BYTES))
+            break
+        longest = case
+    else:
+        pytest.fail("no name was too long")
+    assert len(longest.name().encode()) <= MAX_NAME_BYTES
+    host_name = "h" * 64  # the longest host name: the temporary suffix is cut to a bound
+    import sphstudy.io as io
+    assert len(io._HOST) <= io.HOST_CHARS and len(host_name) > io.HOST_CHARS
+    path = _record(longest, tmp_path / f"{longest.name()}.nc")
+    assert case_from_name(path.stem) == longest
+
+
+@pytest.mark.parametrize("name", ["plate_n11_h1.28_ghost1", "plate_n11_h1.28_ghost1.txt"])
+def test_a_batch_refuses_a_name_that_is_not_a_case_file(tmp_path, capsys, name):
+    out = tmp_path / name
+    assert main(["batch", str(out)]) == 2
+    _one_line(capsys.readouterr().err, ".nc")
+    assert not out.exists()
