@@ -127,10 +127,11 @@ def test_bad_run_option(workdir, capsys, options, words):
 
 
 def test_a_default_file_name_too_long_is_refused_before_computing(workdir, capsys):
-    """No -o: the name comes from the case; its times can make it longer than NAME_MAX."""
+    """No -o: the name comes from the case; its times can make it longer than a file name can be
+    (the Case refuses it, naming the option that makes it long)."""
     times = [str(k * 0.001) for k in range(1, 200)]
     assert main(["run", "--times", *times]) == 2
-    one_line(capsys.readouterr().err, ["-o results/plate_n41", "bytes"])
+    one_line(capsys.readouterr().err, ["--times", "bytes"])
     workdir()
 
 

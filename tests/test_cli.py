@@ -29,8 +29,10 @@ def test_cli_round_trip_matches_library(tmp_path):
 def test_cli_args_reproduce_the_case():
     from sphstudy.cli import case_from_args, parser
 
+    from sphstudy.names import cli_args
+
     case = Case(n=31, h_over_dx=1.1, ghost=False, integrator="rk4", times=(0.5, 2.0), t_end=3.0)
-    assert case_from_args(parser().parse_args(["run", *case.cli_args()])) == case
+    assert case_from_args(parser().parse_args(["run", *cli_args(case)])) == case
 
 
 @pytest.mark.parametrize("bad", [["--n", "2"], ["--dt", "0.0007"], ["--kernel", "gauss"]])

@@ -16,7 +16,7 @@ import netCDF4
 import numpy as np
 import pytest
 
-from sphstudy import Case, read_case, solve, write_case
+from sphstudy import Case, CaseError, read_case, solve, write_case
 from sphstudy import integrators
 from sphstudy.cli import CANNOT_WRITE
 from sphstudy.integrators import integrate
@@ -47,9 +47,14 @@ def test_the_widest_temperatures_allowed_run_to_finite_errors():
 
 
 def test_non_finite_errors_are_no_result():
-    """Finite fields, but errors in percent of a subnormal Ti overflow."""
+    """Finite fields, but errors in percent of a subnormal Ti overflow. Such a Ti is no longer a
+    case (|Ti| >= 1e-100); the solver's own check stays, tested on a case forced past Case's."""
+    with pytest.raises(CaseError, match="1e-100"):
+        Case(n=11, t_end=0.01, Ti=5e-324, Tb=100.0)
+    forced = Case(n=11, t_end=0.01, Ti=1.0, Tb=100.0)
+    object.__setattr__(forced, "Ti", 5e-324)
     with pytest.raises(RunFailure) as caught:
-        solve(Case(n=11, t_end=0.01, Ti=5e-324, Tb=100.0))
+        solve(forced)
     assert caught.value.record.attrs["status"] == "unstable"
     assert "error" in str(caught.value) and "not finite" in str(caught.value)
 

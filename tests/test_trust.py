@@ -245,3 +245,98 @@ def test_a_batch_refuses_a_name_that_is_not_a_case_file(tmp_path, capsys, name):
     assert main(["batch", str(out)]) == 2
     _one_line(capsys.readouterr().err, ".nc")
     assert not out.exists()
+
+
+# -- 5. tracebacks to one-line messages ------------------------------------------------------------
+
+@pytest.mark.parametrize("content", ["", "a,b\n1,2\n", "\x00\x01garbage", ",".join(
+    ["kind", "h_over_dx", "centre_error", "max_abs_error", "bracket_low", "bracket_high", "runs",
+     "time", "xtol"]) + "\n"])
+def test_figures_refuse_a_refined_csv_that_is_not_one(tmp_path, capsys, content):
+    refined = tmp_path / "h_opt.csv"
+    refined.write_text(content)
+    assert main(["figures", str(tmp_path / "errors.nc"), "-o", str(tmp_path / "figs"),
+                 "--refined", str(refined)]) == 2
+    _one_line(capsys.readouterr().err, "--refined", "h_opt.csv")
+    assert not (tmp_path / "figs").exists()
+
+
+def _unwritable(tmp_path):
+    import os
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0o500)
+    if os.access(locked, os.W_OK):  # root writes anywhere
+        return None
+    return locked / "h_opt.csv"
+
+
+@pytest.mark.parametrize("where", ["folder", "unwritable", "under a file"])
+def test_optimise_refuses_its_output_before_any_run(tmp_path, capsys, where):
+    output = {"folder": tmp_path, "unwritable": _unwritable(tmp_path),
+              "under a file": tmp_path / "file.txt" / "h_opt.csv"}[where]
+    if output is None:
+        pytest.skip("running as root: every folder is writable")
+    (tmp_path / "file.txt").write_text("x")
+    # the table does not exist: the output is refused first, before it is read or any case runs
+    assert main(["optimise", str(tmp_path / "missing.nc"), "-o", str(output)]) == 2
+    _one_line(capsys.readouterr().err, "-o")
+
+
+def test_optimise_without_a_bracket_says_so_and_fails(tmp_path, capsys):
+    from sphstudy.table import write_table
+    study = load_study({"name": "t", "grid": {"h_over_dx": [1.0, 1.2]},
+                        "fixed": {**TINY, "times": [0.5]}})
+    for case in study.cases:  # failure records: no errors, so no bracket
+        _record(case, tmp_path / "cases" / f"{case.name()}.nc")
+    write_table(build_table(study, tmp_path / "cases"), tmp_path / "errors.nc")
+    out = tmp_path / "h_opt.csv"
+    assert main(["optimise", str(tmp_path / "errors.nc"), "-o", str(out)]) == 1
+    _one_line(capsys.readouterr().err, "no bracket")
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("folder", ["{t}/missing", "{t}/file.txt", ""])
+def test_clean_refuses_what_is_not_a_folder(tmp_path, capsys, folder):
+    (tmp_path / "file.txt").write_text("x")
+    assert main(["clean", folder.format(t=tmp_path)]) == 2
+    _one_line(capsys.readouterr().err, "clean")
+
+
+@pytest.mark.parametrize("config, words", [
+    ({"name": "t", "grid": {"n": "21"}}, ["grid/n", "'21'", "list"]),
+    ({"name": "t", "grid": {"n": 21}}, ["grid/n", "21", "list"]),
+    ({"name": "t", "grid": {"n": [21]}, "figures": "contours"}, ["figures", "'contours'", "list"]),
+])
+def test_a_config_value_that_is_not_a_list_is_named_whole(config, words):
+    with pytest.raises(CaseError) as caught:
+        load_study(config)
+    _one_line(str(caught.value), *words)
+
+
+def test_info_of_a_folder_says_so(tmp_path, capsys):
+    assert main(["info", str(tmp_path)]) == 2
+    _one_line(capsys.readouterr().err, str(tmp_path), "is a folder")
+
+
+def test_a_flag_given_a_value_points_to_its_no_option(capsys):
+    assert main(["run", "--ghost", "false"]) == 2
+    _one_line(capsys.readouterr().err, "--ghost", "--no-ghost")
+
+
+def test_version(capsys):
+    import sphstudy
+    assert main(["--version"]) == 0
+    assert sphstudy.__version__ in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("scene", sorted(SCENES))
+def test_info_shows_flags_as_words_and_only_the_parameters_the_case_uses(tmp_path, capsys, scene):
+    case = Case(scene=scene, **TINY)
+    path = _record(case, tmp_path / f"{case.name()}.nc")
+    assert main(["info", str(path)]) == 0
+    out = capsys.readouterr().out
+    import re
+    shown = {m[1] for m in re.finditer(r"^  [* ] (\w+) = ", out, re.M)}
+    assert shown == {name for name in PARAMETERS if case.uses(name)[0]}
+    assert "ghost = true" in out and "allow_unstable = false" in out

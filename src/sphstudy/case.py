@@ -191,11 +191,11 @@ class Case:
         self._check_wall_smoothing()
         self._check_something_conducts()
         self._check_consistent_reach()
-        self._check_name_length()
         cost.check_steps(self)
         if self.dt_rule is None:
             for t in self.times:
                 check_step_multiple("t_end" if t == self.t_end else "times", t, self.dt)
+        self._check_name_length()
 
     def _check_wall_smoothing(self):
         """The walls' smoothing length, like the interior's, must let the kernel reach a neighbour."""

@@ -46,10 +46,15 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: {message} (see {self.prog} --help)\n")
 
     def parse_args(self, args=None, namespace=None):
-        args, extras = self.parse_known_args(args, namespace)
+        argv = sys.argv[1:] if args is None else list(args)
+        args, extras = self.parse_known_args(argv, namespace)
         if extras:
             command = self._subcommands().get(getattr(args, "command", None), self)
             options = [o for action in command._actions for o in action.option_strings]
+            flag = _flag_given_a_value(command, argv, extras[0])
+            if flag:
+                command.error(f"{flag} takes no value ({flag} {extras[0]}): write {flag} for true, "
+                              f"--no-{flag[2:]} for false")
             unknown = extras[0].partition("=")[0]
             close = difflib.get_close_matches(unknown.replace("_", "-"), options, n=1)
             hint = f"; did you mean {close[0]}?" if close else ""
@@ -59,6 +64,17 @@ class _Parser(argparse.ArgumentParser):
     def _subcommands(self):
         return next((action.choices for action in self._actions
                      if isinstance(action, argparse._SubParsersAction)), {})
+
+def _flag_given_a_value(command, argv, extra):
+    """The flag option (``--ghost``) just before ``extra`` in ``argv`` when ``extra`` reads as a
+    truth value (``--ghost false``), else None."""
+    if extra.lower() not in ("true", "false", "yes", "no", "0", "1", "on", "off"):
+        return None
+    flags = {o for action in command._actions if isinstance(action, argparse.BooleanOptionalAction)
+             for o in action.option_strings if not o.startswith("--no-")}
+    before = [argv[k - 1] for k in range(1, len(argv)) if argv[k] == extra]
+    return next((b for b in before if b in flags), None)
+
 
 def _threads(text):
     """--threads: a whole number >= 1 (numba's thread count; more than it has are capped)."""
@@ -244,17 +260,37 @@ def _figures(args):
 
     names = PAPER_FIGURES if args.only is None else args.only
     check_folder("-o", args.output)
+    if args.refined is not None:
+        problem = _refined_problem(args.refined)
+        if problem:
+            print(f"sphstudy figures: --refined {args.refined}: {problem}", file=sys.stderr)
+            return 2
     table = load_table(args.table)
     written = []
-    if args.refined is not None and not Path(args.refined).is_file():
-        print(f"sphstudy figures: --refined {args.refined}: no such file (the CSV of sphstudy optimise)",
-              file=sys.stderr)
-        return 2
     write_output(lambda: written.extend(plots.make_figures(table, names, args.cases, args.output,
                                                            args.refined)),
                  [args.output])
     for path in written:
         print(f"written {path}")
+
+
+def _refined_problem(path):
+    """Why ``path`` is not the CSV of ``sphstudy optimise`` (None if it is one)."""
+    import pandas as pd
+
+    if not Path(path).is_file():
+        return "no such file (the CSV of sphstudy optimise)"
+    try:
+        frame = pd.read_csv(path)
+    except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError, ValueError) as error:
+        return f"not a readable CSV ({str(error).splitlines()[0] if str(error) else 'empty'})"
+    missing = [c for c in refine_optimum.COLUMNS if c not in frame.columns]
+    if missing:
+        return (f"not the CSV of sphstudy optimise (no column {', '.join(missing)}); "
+                "give the h_opt.csv it writes")
+    if not len(frame):
+        return "no rows (no refined optimum in it); rerun sphstudy optimise"
+    return None
 
 
 def _add_study_commands(sub):
@@ -287,6 +323,8 @@ def _info(args):
     from .io import CHECKSUM, verify
 
     path = Path(args.file)
+    if path.is_dir():
+        raise CorruptFile(f"{path}: is a folder; give one case file (e.g. {path / '<case name>.nc'})")
     try:
         with netCDF4.Dataset(path) as nc:
             attrs = nc.__dict__
@@ -300,15 +338,17 @@ def _info(args):
         raise CorruptFile(f"{path}: not a sphstudy case file (it has no status attribute)")
     fields = [f.name for f in dataclasses.fields(Case)]
     try:
-        changed = Case(**{name: attrs[name] for name in fields if name in attrs}).changes()
+        case = Case(**{name: attrs[name] for name in fields if name in attrs})
+        changed = case.changes()
     except CaseError:
-        changed = {}
+        case, changed = None, {}
+    shown = [name for name in fields if name in attrs and (case is None or case.uses(name)[0])]
     lines = [f"{path}: {attrs.get('title', 'sphstudy case')}", f"status: {attrs['status']}"]
     if "reason" in attrs:
         lines.append(f"reason: {attrs['reason']}")
     lines.append("parameters (* not the default):")
-    lines += [f"  {'*' if name in changed else ' '} {name} = {_text(attrs[name])}"
-              for name in fields if name in attrs]
+    lines += [f"  {'*' if name in changed else ' '} {name} = "
+              f"{_flag_text(attrs[name]) if name in FLAGS else _text(attrs[name])}" for name in shown]
     if "time" in series:
         lines.append("errors (percent of Ti):")
         lines += [f"  t = {t:g} s: centre {series['centre_error'][k]:+.4f}, max |error| "
@@ -330,6 +370,15 @@ def _info(args):
     print("\n".join(lines + [f"checksum: OK ({CHECKSUM} {attrs[CHECKSUM][:16]}...)"]))
 
 
+# The parameters that are true or false (netCDF stores them as 1 / 0).
+FLAGS = {name for name, declared in PARAMETERS.items() if isinstance(declared.check, Flag)}
+
+
+def _flag_text(value):
+    """A flag attribute (1 / 0) as true / false."""
+    return "true" if int(value) else "false"
+
+
 def _text(value):
     """An attribute as text: numbers in their shortest form, arrays as their items."""
     import numpy as np
@@ -343,6 +392,11 @@ def _clean(args):
     """Remove (or with --dry-run list) the temporary files that interrupted writes left."""
     from .io import leftovers
 
+    if str(args.folder) == "":
+        raise BadOutput("clean '': an empty path; give a folder (. for the current one)")
+    if not Path(args.folder).is_dir():
+        what = "no such folder" if not Path(args.folder).exists() else "is a file, not a folder"
+        raise BadOutput(f"clean {args.folder}: {what}; give the folder to search (e.g. results)")
     found = leftovers(args.folder)
     for path in found:
         if not args.dry_run:
@@ -368,7 +422,10 @@ def _add_file_commands(sub):
 
 def parser():
     """The argument parser of ``sphstudy``."""
+    from . import __version__
+
     top = _Parser(prog="sphstudy", description=__doc__.splitlines()[0])
+    top.add_argument("--version", action="version", version=f"sphstudy {__version__}")
     sub = top.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="run one case and write it to a netCDF file")
     _add_case_options(run)

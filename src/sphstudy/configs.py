@@ -153,6 +153,9 @@ def load_study(config, schema=None):
              if name not in axes and len({getattr(case, name) for case in cases.values()}) > 1]
     grid_axes = axes if fills_product([[getattr(c, a) for c in cases.values()] for a in axes]) else []
     if "figures" in config:
+        if not isinstance(config["figures"], (list, tuple)):
+            raise ConfigError(f"figures = {config['figures']!r}: must be a list of figure names "
+                              f"([{config['figures']!r}] for one)")
         figures = tuple(config["figures"])
         check_figures(figures, grid_axes, "this study")
     else:  # the paper's figures that its grid can make
@@ -216,6 +219,9 @@ def _decimals(value):
 
 
 def _grid_values(name, spec):
+    if isinstance(spec, (str, bytes)) or not isinstance(spec, (Mapping, list, tuple)):
+        raise ConfigError(f"grid/{name} = {spec!r}: must be a list of values ([{spec!r}] for one) or "
+                          "start/stop/step")
     if not isinstance(spec, Mapping):
         return list(spec)
     values = expand_range(spec["start"], spec["stop"], spec["step"])

@@ -53,17 +53,25 @@ def setting(name, value):
     return f"<<{name}={text}>>"
 
 
+# canonical writes floats in scientific notation outside [SCIENTIFIC_BELOW, SCIENTIFIC_FROM).
+SCIENTIFIC_BELOW, SCIENTIFIC_FROM = 1e-16, 1e16
+
+
 def canonical(value):
     """The one text form of a parameter value used in file names and wildcards.
 
-    Floats use the shortest decimal that round-trips (1.28, 0.001, 10), booleans 0/1, tuples
-    their items joined by '-'. It is injective: two different values never share a text.
+    Floats use the shortest decimal that round-trips (1.28, 0.001, 10), in scientific notation
+    outside [1e-16, 1e16) (1e+100, not 101 digits, so every allowed value fits in a file name),
+    booleans 0/1, tuples their items joined by '-'. It is injective: two different values never
+    share a text.
     """
     if isinstance(value, (bool, np.bool_)):
         return str(int(value))
     if isinstance(value, (int, np.integer)):
         return str(int(value))
     if isinstance(value, (float, np.floating)):
+        if value != 0.0 and math.isfinite(value) and not SCIENTIFIC_BELOW <= abs(value) < SCIENTIFIC_FROM:
+            return np.format_float_scientific(float(value), trim="-")
         return np.format_float_positional(float(value), trim="-")
     if isinstance(value, tuple):
         return "-".join(canonical(v) for v in value)

@@ -151,7 +151,16 @@ def _command(args):
         print(f"sphstudy optimise: --xtol {args.xtol:g} must be in (0, 1) and --jobs {args.jobs} >= 1",
               file=sys.stderr)
         return 2
-    frame = optimise(load_table(args.table), args.xtol, args.jobs)
+    from .cli import check_output
+
+    check_output("-o", args.output)  # before any run: a folder, an unwritable place, a bad name
+    table = load_table(args.table)
+    frame = optimise(table, args.xtol, args.jobs)
+    if not len(frame):
+        print(f"sphstudy optimise: {args.table}: no bracket to refine (no grid interval of h/dx where "
+              "the centre error changes sign, and no interior minimum of the max error); nothing "
+              f"written to {args.output}", file=sys.stderr)
+        return 1
     with atomic_path(args.output) as tmp:
         frame.to_csv(tmp, index=False)
     print(frame.to_string(index=False))
