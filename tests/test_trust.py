@@ -67,6 +67,15 @@ def test_an_attribute_edited_and_resealed_is_still_caught_by_the_name(tmp_path):
         read_runs([path])
 
 
+def test_a_case_file_swapped_under_another_name_is_not_drawn(tmp_path):
+    from sphstudy.table import read_named_case
+    disk = Case(scene="disk", **TINY)
+    path = _record(Case(**TINY), tmp_path / f"{disk.name()}.nc")
+    with pytest.raises(StudyFileError) as caught:
+        read_named_case(path)  # what the contours read
+    _one_line(str(caught.value), str(path), "scene = plate")
+
+
 def test_a_file_holding_its_named_case_is_read(tmp_path):
     case = Case(**TINY)
     path = _record(case, tmp_path / f"{case.name()}.nc")
@@ -261,37 +270,40 @@ def test_figures_refuse_a_refined_csv_that_is_not_one(tmp_path, capsys, content)
     assert not (tmp_path / "figs").exists()
 
 
-def _unwritable(tmp_path):
-    import os
-    locked = tmp_path / "locked"
-    locked.mkdir()
-    locked.chmod(0o500)
-    if os.access(locked, os.W_OK):  # root writes anywhere
-        return None
-    return locked / "h_opt.csv"
-
-
-@pytest.mark.parametrize("where", ["folder", "unwritable", "under a file"])
-def test_optimise_refuses_its_output_before_any_run(tmp_path, capsys, where):
-    output = {"folder": tmp_path, "unwritable": _unwritable(tmp_path),
-              "under a file": tmp_path / "file.txt" / "h_opt.csv"}[where]
-    if output is None:
-        pytest.skip("running as root: every folder is writable")
-    (tmp_path / "file.txt").write_text("x")
-    # the table does not exist: the output is refused first, before it is read or any case runs
-    assert main(["optimise", str(tmp_path / "missing.nc"), "-o", str(output)]) == 2
-    _one_line(capsys.readouterr().err, "-o")
-
-
-def test_optimise_without_a_bracket_says_so_and_fails(tmp_path, capsys):
+def _no_bracket_table(tmp_path):
+    """A sealed study table over h/dx of failure records: no errors, so no bracket."""
     from sphstudy.table import write_table
     study = load_study({"name": "t", "grid": {"h_over_dx": [1.0, 1.2]},
                         "fixed": {**TINY, "times": [0.5]}})
-    for case in study.cases:  # failure records: no errors, so no bracket
+    for case in study.cases:
         _record(case, tmp_path / "cases" / f"{case.name()}.nc")
     write_table(build_table(study, tmp_path / "cases"), tmp_path / "errors.nc")
+    return tmp_path / "errors.nc"
+
+
+@pytest.mark.parametrize("where", ["folder", "read-only folder", "under a file"])
+def test_optimise_refuses_its_output_before_any_run(tmp_path, capsys, monkeypatch, where):
+    import sphstudy.cli
+    from sphstudy import refine_optimum
+    table = _no_bracket_table(tmp_path)
+    (tmp_path / "file.txt").write_text("x")
+    output = {"folder": tmp_path, "read-only folder": tmp_path / "h_opt.csv",
+              "under a file": tmp_path / "file.txt" / "h_opt.csv"}[where]
+    if where == "read-only folder":  # os.access stands in for it (the tests may run as root)
+        monkeypatch.setattr(sphstudy.cli.os, "access", lambda path, mode: False)
+
+    def no_runs(*args, **kwargs):
+        raise AssertionError("the runs started before the output was checked")
+
+    monkeypatch.setattr(refine_optimum, "optimise", no_runs)
+    assert main(["optimise", str(table), "-o", str(output)]) == 2
+    _one_line(capsys.readouterr().err, f"-o {output}")
+
+
+def test_optimise_without_a_bracket_says_so_and_fails(tmp_path, capsys):
+    table = _no_bracket_table(tmp_path)
     out = tmp_path / "h_opt.csv"
-    assert main(["optimise", str(tmp_path / "errors.nc"), "-o", str(out)]) == 1
+    assert main(["optimise", str(table), "-o", str(out)]) == 1
     _one_line(capsys.readouterr().err, "no bracket")
     assert not out.exists()
 
@@ -300,7 +312,7 @@ def test_optimise_without_a_bracket_says_so_and_fails(tmp_path, capsys):
 def test_clean_refuses_what_is_not_a_folder(tmp_path, capsys, folder):
     (tmp_path / "file.txt").write_text("x")
     assert main(["clean", folder.format(t=tmp_path)]) == 2
-    _one_line(capsys.readouterr().err, "clean")
+    _one_line(capsys.readouterr().err, "sphstudy clean: ", "folder")
 
 
 @pytest.mark.parametrize("config, words", [

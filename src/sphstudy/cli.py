@@ -393,10 +393,10 @@ def _clean(args):
     from .io import leftovers
 
     if str(args.folder) == "":
-        raise BadOutput("clean '': an empty path; give a folder (. for the current one)")
+        raise BadOutput("'': an empty path; give a folder (. for the current one)")
     if not Path(args.folder).is_dir():
         what = "no such folder" if not Path(args.folder).exists() else "is a file, not a folder"
-        raise BadOutput(f"clean {args.folder}: {what}; give the folder to search (e.g. results)")
+        raise BadOutput(f"{args.folder}: {what}; give the folder to search (e.g. results)")
     found = leftovers(args.folder)
     for path in found:
         if not args.dry_run:

@@ -198,7 +198,7 @@ class Number:
         low = self.low_text or f"{self.low:g}"
         text = self._interval(low) if math.isfinite(self.high) else f"> {low}"
         if self.smallest:
-            text += f", |value| >= {self.smallest:g}" + ("" if self.nonzero else " or 0")
+            text += f", magnitude >= {self.smallest:g}" + ("" if self.nonzero else " or 0")
         return text + (", not 0" if self.nonzero else "")
 
     parse = _reader(float, "a number")

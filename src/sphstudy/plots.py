@@ -19,9 +19,8 @@ from . import lattice_factor as factor  # noqa: E402
 from .case import Case  # noqa: E402
 from .names import case_from_name  # noqa: E402
 from .figures import FIGURES, check_figures, figure_files  # noqa: E402
-from .io import read_case  # noqa: E402
 from .table import (ACCURATE_BELOW, HAS_OUTPUT, OUTCOME_COLUMNS, OVERSHOOT_ABOVE, TIMINGS,  # noqa: E402
-                    case_axes, final_rows, grid_axes, outcome)
+                    case_axes, final_rows, grid_axes, outcome, read_named_case)
 
 # The paper's optimum and resolution (41 x 41 particles), shown for reference.
 PAPER_H_OPT = 1.28
@@ -248,7 +247,7 @@ def contours(table, paths, cases_dir):
     for _, ghost, h in panels:
         if h in table.h_over_dx and ghost in table.ghost:
             name = str(table.case.sel(**view, ghost=ghost, h_over_dx=h).values)
-            files[ghost, h] = read_case(Path(cases_dir) / f"{name}.nc")
+            files[ghost, h] = read_named_case(Path(cases_dir) / f"{name}.nc")
     for time, path in zip(table.time.values, paths):
         _contours_at(files, panels, view, float(time), path)
 

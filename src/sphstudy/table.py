@@ -17,7 +17,7 @@ from .case import PARAMETERS as CASE_PARAMETERS
 from .case import UNITS, Case
 from .parameters import CaseError, canonical
 from .configs import NOTE_KEYS, PARAMETERS, fills_product
-from .io import CorruptFile, atomic_path, seal, verify
+from .io import CorruptFile, atomic_path, read_case, seal, verify
 from .grid_optimum import OPTIMUM_VARIABLES, optimum_frame, with_optimum
 from .names import case_from_name
 
@@ -122,6 +122,18 @@ def check_holds(path, case, expected=None):
                 f"{path}: holds another case than {said_by} says ({expected.name()}): {name} = "
                 f"{_shown(getattr(case, name))} in the file, {_shown(getattr(expected, name))} expected; "
                 "rerun its case")
+
+
+def read_named_case(path):
+    """``io.read_case`` of a case file (its checksum verified) that also holds the case its file
+    name says (``check_holds``), e.g. for the contours drawn from it."""
+    ds = read_case(path)
+    try:
+        case = Case(**{name: _plain(ds.attrs[name]) for name in PARAMETERS if name in ds.attrs})
+    except CaseError as error:
+        raise StudyFileError(f"{path}: its parameters are not a valid case: {error}") from None
+    check_holds(path, case)
+    return ds
 
 
 def _shown(value):
