@@ -8,7 +8,7 @@ exits with status CANNOT_WRITE. In both cases no file is left behind.
 import argparse
 import dataclasses
 import difflib
-import os
+import os  # noqa: F401  (tests stand os.access in for a read-only folder through sphstudy.cli.os)
 import re
 import signal
 import sys
@@ -18,20 +18,15 @@ from . import batch, refine_optimum
 from .case import PARAMETERS, Case, Times
 from .parameters import CaseError, Choice, Flag, cli_option
 from .figures import FIGURES, PAPER_FIGURES
-from .io import TEMP_MARK, CorruptFile, Terminated, catch_termination
+from .io import (NAME_MAX, TEMP_MARK, BadOutput, CorruptFile, Terminated, catch_termination,  # noqa: F401
+                 check_folder, check_output)
 
 # Exit status of a run that was refused (dt above the stability limit) or stopped as unstable.
 FAILED = 3
 # Exit status when an output cannot be written (full disk, permissions changed while running, ...).
 CANNOT_WRITE = 4
-# Longest file name (bytes) where the file system does not say (Linux's NAME_MAX).
-NAME_MAX = 255
 # An option value that is a negative number (-1e3, -.5, -inf), not an option.
 _NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-inf$")
-
-
-class BadOutput(Exception):
-    """An output path that cannot be written (the message names the option and the path)."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -170,50 +165,6 @@ def _run(args):
 def _cli_words(text):
     """A solver message with the option of allow_unstable in place of the parameter's name."""
     return re.sub(r"\ballow_unstable\b", cli_option("allow_unstable"), text)
-
-
-def check_output(option, path):
-    """Raise BadOutput unless the file ``path`` (given as ``option``) can be written: not empty,
-    not a folder, a name the file system takes, under a folder that exists or can be made."""
-    if str(path) == "":
-        raise BadOutput(f"{option} '': an empty path; give a file name")
-    path = Path(path)
-    ancestor = _existing_ancestor(path)
-    if not ancestor.is_dir():
-        raise BadOutput(f"{option} {path}: {ancestor} is a file, not a folder")
-    longest = _name_max(ancestor)
-    if len(os.fsencode(path.name)) > longest:
-        raise BadOutput(f"{option} {path}: the file name has {len(os.fsencode(path.name))} bytes, "
-                        f"over the file system's {longest}")
-    if path.is_dir():
-        raise BadOutput(f"{option} {path}: is a folder; give a file name (e.g. {path / 'out.nc'})")
-    if not os.access(ancestor, os.W_OK | os.X_OK):
-        raise BadOutput(f"{option} {path}: cannot write in {ancestor} (permission denied)")
-
-
-def check_folder(option, path):
-    """Raise BadOutput unless ``path`` (given as ``option``) is a folder or can be made as one."""
-    if str(path) == "":
-        raise BadOutput(f"{option} '': an empty path; give a folder")
-    path = Path(path)
-    if path.exists() and not path.is_dir():
-        raise BadOutput(f"{option} {path}: is a file, not a folder")
-    check_output(option, path / "figure")
-
-
-def _existing_ancestor(path):
-    """The nearest folder above ``path`` that exists (or the file in its way)."""
-    ancestor = path.parent
-    while not ancestor.exists() and ancestor != ancestor.parent:
-        ancestor = ancestor.parent
-    return ancestor
-
-
-def _name_max(folder):
-    try:
-        return os.pathconf(folder, "PC_NAME_MAX")
-    except (OSError, ValueError):
-        return NAME_MAX
 
 
 class CannotWrite(Exception):

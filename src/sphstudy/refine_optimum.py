@@ -144,15 +144,13 @@ def add_command(sub):
 
 
 def _command(args):
-    from .io import atomic_path
+    from .io import atomic_path, check_output
     from .table import load_table
 
     if not 0 < args.xtol < 1 or args.jobs < 1:
         print(f"sphstudy optimise: --xtol {args.xtol:g} must be in (0, 1) and --jobs {args.jobs} >= 1",
               file=sys.stderr)
         return 2
-    from .cli import check_output
-
     check_output("-o", args.output)  # before any run: a folder, an unwritable place, a bad name
     table = load_table(args.table)
     frame = optimise(table, args.xtol, args.jobs)
