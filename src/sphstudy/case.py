@@ -26,8 +26,8 @@ PAPER_TIMES = (1.0, 4.0, 8.0)
 # The smallest nonzero |temperature| (degree_Celsius), the reciprocal of the largest (1e100): the
 # squares of the errors stay normal floats, where a subnormal Ti (1e-320) loses its digits.
 TINY_TEMPERATURE = 1e-100
-TINY_WHY = ("below it its square (the RMS error's) underflows, and a subnormal one loses its digits; "
-            "choose another unit")
+TINY_WHY = ("as |T| <= 1e100 keeps squares finite, |T| >= 1e-100 keeps them normal floats; a subnormal "
+            "one (e.g. 1e-320) has lost its digits and gives another answer; choose another unit")
 # The longest case name (bytes): a file name holds 255 (Linux's NAME_MAX), less '.nc' and the
 # temporary suffix of an atomic write (io.TEMP_SUFFIX_BYTES), the same on every machine.
 MAX_NAME_BYTES = 255 - len(".nc") - TEMP_SUFFIX_BYTES
