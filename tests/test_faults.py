@@ -16,11 +16,11 @@ import netCDF4
 import numpy as np
 import pytest
 
-from sphstudy import Case, read_case, solve, write_case
+from sphstudy import Case, CaseError, read_case, solve, write_case
 from sphstudy import integrators
 from sphstudy.cli import CANNOT_WRITE
 from sphstudy.integrators import integrate
-from sphstudy.io import CHECKSUM, TEMP_MARK, CorruptFile, leftovers, verify
+from sphstudy.io import CHECKSUM, TEMP_MARK, CorruptFile, fields_digest, leftovers, verify
 from sphstudy.progress import Progress
 from sphstudy.provenance import git_commit
 from sphstudy.solver import RunFailure, build
@@ -47,9 +47,14 @@ def test_the_widest_temperatures_allowed_run_to_finite_errors():
 
 
 def test_non_finite_errors_are_no_result():
-    """Finite fields, but errors in percent of a subnormal Ti overflow."""
+    """Finite fields, but errors in percent of a subnormal Ti overflow. Such a Ti is no longer a
+    case (|Ti| >= 1e-100); the solver's own check stays, tested on a case forced past Case's."""
+    with pytest.raises(CaseError, match="1e-100"):
+        Case(n=11, t_end=0.01, Ti=5e-324, Tb=100.0)
+    forced = Case(n=11, t_end=0.01, Ti=1.0, Tb=100.0)
+    object.__setattr__(forced, "Ti", 5e-324)
     with pytest.raises(RunFailure) as caught:
-        solve(Case(n=11, t_end=0.01, Ti=5e-324, Tb=100.0))
+        solve(forced)
     assert caught.value.record.attrs["status"] == "unstable"
     assert "error" in str(caught.value) and "not finite" in str(caught.value)
 
@@ -324,7 +329,9 @@ def test_rerun_gives_the_same_checksum_and_records_its_commit(written, tmp_path)
     again = write_case(solve(Case(n=21, t_end=4.0)), tmp_path / "again.nc")
     first, second = read_case(path).attrs, read_case(again).attrs
     assert first["solve_seconds"] != second["solve_seconds"]  # timings differ, fields do not
-    assert first[CHECKSUM] == second[CHECKSUM] and len(first[CHECKSUM]) == 64
+    with netCDF4.Dataset(path) as one, netCDF4.Dataset(again) as other:
+        assert fields_digest(one) == fields_digest(other)
+    assert first[CHECKSUM] != second[CHECKSUM] and len(first[CHECKSUM]) == 64  # timings are sealed
     assert first["sphstudy_commit"] == git_commit()
 
 

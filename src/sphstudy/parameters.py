@@ -53,17 +53,25 @@ def setting(name, value):
     return f"<<{name}={text}>>"
 
 
+# canonical writes floats in scientific notation outside [SCIENTIFIC_BELOW, SCIENTIFIC_FROM).
+SCIENTIFIC_BELOW, SCIENTIFIC_FROM = 1e-16, 1e16
+
+
 def canonical(value):
     """The one text form of a parameter value used in file names and wildcards.
 
-    Floats use the shortest decimal that round-trips (1.28, 0.001, 10), booleans 0/1, tuples
-    their items joined by '-'. It is injective: two different values never share a text.
+    Floats use the shortest decimal that round-trips (1.28, 0.001, 10), in scientific notation
+    outside [1e-16, 1e16) (1e+100, not 101 digits, so every allowed value fits in a file name),
+    booleans 0/1, tuples their items joined by '-'. It is injective: two different values never
+    share a text.
     """
     if isinstance(value, (bool, np.bool_)):
         return str(int(value))
     if isinstance(value, (int, np.integer)):
         return str(int(value))
     if isinstance(value, (float, np.floating)):
+        if value != 0.0 and math.isfinite(value) and not SCIENTIFIC_BELOW <= abs(value) < SCIENTIFIC_FROM:
+            return np.format_float_scientific(float(value), trim="-")
         return np.format_float_positional(float(value), trim="-")
     if isinstance(value, tuple):
         return "-".join(canonical(v) for v in value)
@@ -147,7 +155,8 @@ class Whole:
 class Number:
     """A number (not text, not a boolean) within (low, high), each end open unless closed_...,
     stored as a float. ``low`` may depend on other parameters: a function of the case, then named
-    ``low_text`` and checked after ``needs``. ``nonzero``: why 0 is refused, if it is."""
+    ``low_text`` and checked after ``needs``. ``nonzero``: why 0 is refused, if it is. ``smallest``:
+    nonzero magnitudes below it are refused (``why_smallest`` says why)."""
 
     low: float
     high: float = math.inf
@@ -157,6 +166,8 @@ class Number:
     low_text: str = None
     needs: tuple = ()
     nonzero: str = ""
+    smallest: float = 0.0
+    why_smallest: str = ""
 
     def check(self, case, declared, value):
         name = declared.name
@@ -170,6 +181,9 @@ class Number:
             raise CaseError(f"<<{name}>> = {value!r}: {self._range(f'{low:g}')}{unit}{reason}")
         if self.nonzero and number == 0.0:
             raise CaseError(f"<<{name}>> = {value!r}: {self.nonzero}, so {name} must not be 0")
+        if number != 0.0 and abs(number) < self.smallest:
+            raise CaseError(f"<<{name}>> = {value!r}: a nonzero |{name}| must be >= {self.smallest:g}"
+                            f"{': ' + self.why_smallest if self.why_smallest else ''}")
         return number
 
     def _range(self, low):
@@ -183,6 +197,8 @@ class Number:
     def allowed(self):
         low = self.low_text or f"{self.low:g}"
         text = self._interval(low) if math.isfinite(self.high) else f"> {low}"
+        if self.smallest:
+            text += f", magnitude >= {self.smallest:g}" + ("" if self.nonzero else " or 0")
         return text + (", not 0" if self.nonzero else "")
 
     parse = _reader(float, "a number")
