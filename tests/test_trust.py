@@ -129,6 +129,12 @@ def _scene_cases(scene):
     for name in ("k", "hc"):
         if name in uses:
             fields[name] = maybe(name, st.floats(0.05, 5.0))
+    if SCENES[scene].moving:  # a spot far from the plates, stepped by a Runge-Kutta record
+        fields.update(alpha=st.floats(1e-4, 1e-2), integrator=st.sampled_from(["euler", "rk4", "ssp_rk3"]),
+                      dt=st.sampled_from([0.01, 0.25, "auto"]), n=st.integers(6, 60),
+                      gamma=maybe("gamma", st.floats(0.0, 3.0)), sigma0=maybe("sigma0", st.floats(0.5, 1.5)),
+                      c0x=maybe("c0x", st.floats(0.0, 19.0)), c0y=maybe("c0y", st.floats(-3.0, 3.0)),
+                      advection=maybe("advection", st.sampled_from(["weno5", "comoving"])))
     return st.fixed_dictionaries(fields)
 
 
