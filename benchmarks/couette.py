@@ -24,6 +24,14 @@ FINEST = 241
 ORDER_ALPHAS = (0.1, 0.01)
 
 
+def warm_up(cases):
+    """Solve a small case of each kind (scheme, integrator, h/dx) first: numba compiles (or loads)
+    its loops and the frozen operators' limits are computed once, so no case's time includes them."""
+    kinds = {(c.method, c.laplacian, c.advection, c.integrator, c.h_over_dx, c.ghost): c for c in cases}
+    for case in kinds.values():
+        solve(case.replace(n=21))
+
+
 def measure(case):
     """One row: the case's scheme, n, Pe, h/dx, max |error| at t_end (%), seconds, steps."""
     try:
@@ -32,7 +40,7 @@ def measure(case):
         return {"scheme": scheme_label(case), "n": case.n, "failed": str(failure)}
     a = data.attrs
     return {"scheme": scheme_label(case), "n": case.n, "pe": SCENES[case.scene].peclet(case),
-            "h_over_dx": case.h_over_dx, "ghost": case.ghost,
+            "h_over_dx": case.h_over_dx,
             "error": float(data.data_vars["max_abs_error"][1][-1]), "case_seconds": a["case_seconds"],
             "solve_seconds": a["solve_seconds"], "steps": a["n_steps"]}
 
@@ -122,18 +130,17 @@ def orders(rows):
 
 
 def h_scan(rows):
-    """Per n and ghost setting: the h/dx of the smallest max |error| and the errors at 1.25 and 1.3."""
-    print("| n | rows outside the plates | best h/dx | its max error (%) | at h/dx 1.25 | at 1.3 |")
-    print("|---|---|---|---|---|---|")
+    """Per n: the scanned h/dx of the smallest max |error| (at an end of the scan it is no optimum:
+    said so), and the errors at 1.25, the fixed plate's optimum, and at 1.0."""
+    print("| n | h/dx scanned | smallest max error (%) at h/dx | at h/dx 1.25 | at 1.0 |")
+    print("|---|---|---|---|---|")
     for n in sorted({r["n"] for r in rows}):
-        for ghost in (True, False):
-            found = sorted((r["h_over_dx"], r["error"]) for r in rows if r["n"] == n and r["ghost"] == ghost)
-            if not found:
-                continue
-            best = min(found, key=lambda item: item[1])
-            at = dict(found)
-            print(f"| {n} | {'yes' if ghost else 'no'} | {best[0]:g} | {best[1]:.3g} | "
-                  f"{at.get(1.25, math.nan):.3g} | {at.get(1.3, math.nan):.3g} |")
+        found = sorted((r["h_over_dx"], r["error"]) for r in rows if r["n"] == n)
+        best = min(found, key=lambda item: item[1])
+        end = " (the scan's end)" if best[0] in (found[0][0], found[-1][0]) else ""
+        at = dict(found)
+        print(f"| {n} | {found[0][0]:g} - {found[-1][0]:g} | {best[1]:.3g} at {best[0]:g}{end} | "
+              f"{at.get(1.25, math.nan):.3g} | {at.get(1.0, math.nan):.3g} |")
 
 
 def main():
@@ -146,10 +153,13 @@ def main():
         template = next(c for c in cases if c.method == "sph" and c.laplacian == "consistent")
         cases += [template.replace(n=FINEST, alpha=alpha, laplacian=laplacian)
                   for laplacian in ("consistent", "brookshaw") for alpha in ORDER_ALPHAS]
+    warm_up(cases)
     rows = [measure(case) for case in cases]
     failed = [r for r in rows if "failed" in r]
     rows = [r for r in rows if "failed" not in r]
-    scan = [measure(c) for c in load_study(PARAMS / "couette_h.yaml").cases if not args.quick or c.n <= 41]
+    scanned = [c for c in load_study(PARAMS / "couette_h.yaml").cases if not args.quick or c.n <= 41]
+    warm_up(scanned)
+    scan = [measure(c) for c in scanned]
     with recorded("couette" + ("_quick" if args.quick else "")):
         print("## Max |error| at strain 3 (% of the amplitude)\n")
         error_table(rows)

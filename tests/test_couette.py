@@ -47,7 +47,7 @@ def test_the_moving_right_hand_side_is_the_frozen_operator_at_its_time(laplacian
     right-hand side at the positions of time t are one operator: f(t, u) = A(t) u + b(t)."""
     case = couette(n=21, laplacian=laplacian, integrator="rk4")
     problem = moving_solver.Lagrangian(case, SCENE)
-    op, _ = moving_solver.operator(case, SCENE, problem.particles, t)
+    op = moving_solver.operator(problem.particles, t, laplacian, case.kernel, case.h, case.alpha)
     u = np.random.default_rng(3).uniform(-1.0, 1.0, problem.u0.size)
     out = np.empty_like(u)
     problem.f(t, u, out)
@@ -56,25 +56,27 @@ def test_the_moving_right_hand_side_is_the_frozen_operator_at_its_time(laplacian
 
 @pytest.mark.parametrize("laplacian", ["brookshaw", "consistent"])
 def test_the_patch_gives_the_channels_stability_limit(laplacian):
-    """The frozen operator's limit is taken on a small periodic patch (dense eigenvalues): within 1 %
-    of the whole channel's own (Lanczos or Arnoldi on the case's operator), at a sheared strain."""
+    """The frozen operator's limit is taken on a small periodic patch of unit spacing and diffusivity
+    (dense eigenvalues), scaled by dx^2 / alpha: within 1 % of the whole channel's own (Lanczos or
+    Arnoldi on the case's operator), at a sheared strain."""
     from sphstudy import nonsymmetric, stability
 
     case = couette(n=41, laplacian=laplacian, integrator="rk4")
     problem = moving_solver.Lagrangian(case, SCENE)
     t = 0.3 / case.gamma
-    op, lat = moving_solver.operator(case, SCENE, problem.particles, t)
-    inner = lat.interior
-    start = stability.plane_wave_guess(op.A, lat.x[inner], lat.y[inner], lat.dx,
-                                       SCENE.envelope(case, lat.x[inner], lat.y[inner]))
+    op = moving_solver.operator(problem.particles, t, laplacian, case.kernel, case.h, case.alpha)
+    inner = problem.particles.evolving
+    x, y = problem.particles.motion.positions(t)
+    start = stability.plane_wave_guess(op.A, x[inner], y[inner], case.dx, SCENE.envelope(case, x[inner], y[inner]))
     if op.symmetric:
         whole = stability.dt_limit("rk4", abs(stability.lanczos_extreme(op.A, start, "lowest")))
     else:
         whole = nonsymmetric.dt_limit("rk4", nonsymmetric.arnoldi_fastest(op.A, start))
-    support = 2.0 * case.h
-    patch = SCENE.channel(case, moving_solver.PATCH_ROWS, moving_solver.PATCH_COLUMNS, support)
-    patched = moving_solver.explicit_limit(case, moving_solver.operator(case, SCENE, patch, t)[0])
-    assert patched == pytest.approx(whole, rel=0.01)
+    support = 2.0 * case.h_over_dx
+    patch = SCENE.patch(moving_solver.PATCH_ROWS, moving_solver.PATCH_COLUMNS, support)
+    patched = moving_solver.explicit_limit("rk4", moving_solver.operator(patch, 0.3, laplacian, case.kernel,
+                                                                         case.h_over_dx, 1.0))
+    assert patched * case.dx**2 / case.alpha == pytest.approx(whole, rel=0.01)
 
 
 def test_without_flow_the_three_grid_schemes_are_one_diffusion():

@@ -24,6 +24,7 @@ start ``u0``, the right-hand side ``f(t, u, out)``, where the unknowns are at ti
 (``monotone``), the stability ``limits``, the ``accuracy`` bounds of dt, attributes and
 ``counters`` read after the run.
 """
+import functools
 import math
 import time
 
@@ -44,9 +45,9 @@ from .timestep import MAX_STRAIN_PER_STEP, dt_from_limit
 # The frozen operator's stability limit is sampled at these strains (see the module doc).
 STABILITY_STRAINS = np.linspace(0.0, 0.5, 6)
 # The frozen operators' spectra are taken on a periodic patch of the channel, this many rows wall to
-# wall and at least this many columns, with the case's spacing, kernel, h and Laplacian: their
-# fastest modes are a few spacings long, so the patch's spectrum edge is the channel's (tested to
-# within 1 %), and its every eigenvalue comes from a dense solver in milliseconds.
+# wall and at least this many columns, with the case's kernel, h/dx and Laplacian: their fastest
+# modes are a few spacings long, so the patch's spectrum edge is the channel's (tested to within
+# 1 %), and its every eigenvalue comes from a dense solver.
 PATCH_ROWS = 21
 PATCH_COLUMNS = 24
 # Band tolerances as for the fixed scenes (solver): tight for the monotone schemes (Brookshaw's
@@ -124,8 +125,7 @@ class Lagrangian:
     """Lagrangian SPH: the scene's particles move with the flow; f is ``moving.MovingHeat``."""
 
     def __init__(self, case, scene):
-        kernel = KERNELS[case.kernel]
-        support = kernel.support(case.h)
+        support = KERNELS[case.kernel].support(case.h)
         self.particles = scene.particles(case, support if case.ghost else 0.0)
         p = self.particles
         held = np.full(p.motion.x0.size, float(scene.held_temperature(case)))
@@ -137,13 +137,14 @@ class Lagrangian:
         self.row, self.column = p.row[p.evolving], p.column[p.evolving]
         self.monotone = case.laplacian == "brookshaw"
         rate = scene.shear_rate(case)
-        columns = max(PATCH_COLUMNS, math.ceil(3.0 * (1.0 + moving.DEFAULT_SKIN) * support / case.dx) + 1)
-        patch = scene.channel(case, PATCH_ROWS, columns, support if case.ghost else 0.0)
-        frozen = min(explicit_limit(case, operator(case, scene, patch, s / rate if rate else 0.0)[0])
-                     for s in (STABILITY_STRAINS if rate else [0.0]))
-        self.limits = _dt_limits({"frozen_operator": frozen})
+        # The frozen operators' eigenvalues scale as alpha / dx^2 (their weights do): the limit of
+        # a patch of unit spacing and diffusivity, once per kernel, Laplacian, h/dx and integrator.
+        unit = frozen_limit(scene, case.kernel, case.laplacian, case.h_over_dx, case.ghost,
+                            case.integrator, rate > 0)
+        self.limits = _dt_limits({"frozen_operator": unit * case.dx**2 / case.alpha})
         self.accuracy = {"dt_strain_per_step": MAX_STRAIN_PER_STEP / rate} if rate else {}
-        counts = operator(case, scene, p, 0.0)[0].neighbours
+        within = moving.periodic_pairs(x, y, p.motion.Lx, support * (1.0 - 1e-12), self.heat.verlet.needed)
+        counts = np.bincount(np.concatenate(within), minlength=x.size)[p.evolving]
         self.attrs = {"n_particles": p.motion.x0.size, "n_interior": p.evolving.size,
                       "n_ghosts": p.motion.x0.size - p.evolving.size - 2 * p.nx,
                       "neighbours_min": int(counts.min()), "neighbours_max": int(counts.max()),
@@ -157,14 +158,27 @@ class Lagrangian:
     def counters(self):
         return {"neighbour_rebuilds": self.heat.verlet.rebuilds}
 
-def operator(case, scene, p, t):
-    """(the SPH operator of the particles ``p`` frozen at their positions of time t, its lattice):
-    A over the evolving particles, as the fixed scenes' (``operator.fold``, ``restrict``)."""
+
+@functools.lru_cache(maxsize=None)
+def frozen_limit(scene, kernel, laplacian, h_over_dx, ghost, integrator, sheared):
+    """The explicit stability limit of ``integrator`` for the operator of ``laplacian`` frozen at
+    the layouts of strains STABILITY_STRAINS (only strain 0 unless ``sheared``), the smallest of
+    them, on a periodic patch of the channel with dx = 1 and alpha = 1 (so in units of dx^2 / alpha;
+    the module doc): every eigenvalue of each, from a dense solver."""
+    support = KERNELS[kernel].support(h_over_dx)
+    columns = max(PATCH_COLUMNS, math.ceil(3.0 * (1.0 + moving.DEFAULT_SKIN) * support) + 1)
+    patch = scene.patch(PATCH_ROWS, columns, support if ghost else 0.0)
+    return min(explicit_limit(integrator, operator(patch, strain, laplacian, kernel, h_over_dx, 1.0))
+               for strain in (STABILITY_STRAINS if sheared else [0.0]))
+
+
+def operator(p, t, laplacian, kernel, h, alpha):
+    """The SPH operator of the moving particles ``p`` frozen at their positions of time t: A over
+    the evolving ones (s^-1), assembled as the fixed scenes' (``operator.fold``, ``restrict``)."""
     x, y = p.motion.positions(t)
-    reach = KERNELS[case.kernel].support(case.h)
     needed = np.zeros(x.size, bool)
     needed[p.evolving] = True
-    pi, pj = moving.periodic_pairs(x, y, p.motion.Lx, reach, needed)
+    pi, pj = moving.periodic_pairs(x, y, p.motion.Lx, KERNELS[kernel].support(h), needed)
     # Directed pairs (evolving q, any p) in the fold's form, offsets r = x_q - x_p (minimum image).
     q_of = np.full(x.size, -1)
     q_of[p.evolving] = np.arange(p.evolving.size)
@@ -176,26 +190,22 @@ def operator(case, scene, p, t):
     rx = x[first] - x[second]
     rx -= p.motion.Lx * np.round(rx / p.motion.Lx)
     ry = y[first] - y[second]
-    r = np.hypot(rx, ry)
     qi = q_of[first]
-    K = LAPLACIANS[case.laplacian](qi, rx, ry, r, KERNELS[case.kernel], case.h, p.volume, case.alpha)
+    K = LAPLACIANS[laplacian](qi, rx, ry, np.hypot(rx, ry), KERNELS[kernel], h, p.volume, alpha)
     held = np.ones(x.size, bool)
     held[p.evolving] = False
-    lat = Lattice(x=x, y=y, nx=p.nx, ny=case.n, dx=case.dx, L=p.nx * p.dx, H=(p.n - 1) * p.dx, held=held,
+    lat = Lattice(x=x, y=y, nx=p.nx, ny=p.n, dx=p.dx, L=p.nx * p.dx, H=(p.n - 1) * p.dx, held=held,
                   site=np.full(x.size, -1))
-    M, c, neighbours = fold(lat, no_ghosts(), qi, second, K)
-    return restrict(lat, M, c, neighbours, scene.held_temperature(case)), lat
+    return restrict(lat, *fold(lat, no_ghosts(), qi, second, K), 0.0)
 
 
-
-
-def explicit_limit(case, op):
-    """The explicit stability limit (s) of ``case.integrator`` for the frozen operator ``op`` (a
-    patch's: every eigenvalue, from a dense solver)."""
+def explicit_limit(integrator, op):
+    """The explicit stability limit (s) of ``integrator`` for the frozen operator ``op``: from
+    every eigenvalue (a patch's: a dense solver)."""
     dense = op.A.toarray()
     if op.symmetric:
-        return stability.dt_limit(case.integrator, abs(scipy.linalg.eigvalsh(dense)[0]))
-    return nonsymmetric.dt_limit(case.integrator, scipy.linalg.eigvals(dense))
+        return stability.dt_limit(integrator, abs(scipy.linalg.eigvalsh(dense)[0]))
+    return nonsymmetric.dt_limit(integrator, scipy.linalg.eigvals(dense))
 
 
 class Grid:

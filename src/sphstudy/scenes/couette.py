@@ -134,10 +134,11 @@ class Couette(Scene):
         each plate (reach 0: none, the plates' rows end the kernel's support)."""
         return channel_particles(case.gap, case.Lx, case.n, case.gamma, reach)
 
-    def channel(self, case, rows, columns, reach):
-        """The particles of a channel of ``rows`` rows and ``columns`` columns with the case's
-        spacing and flow: a patch of the case's own, for its frozen operators' spectra."""
-        return channel_particles((rows - 1) * case.dx, columns * case.dx, rows, case.gamma, reach)
+    def patch(self, rows, columns, reach):
+        """A channel of ``rows`` rows and ``columns`` columns of unit spacing sheared at unit rate
+        (its strain is its time), with held rows outside the plates within ``reach``: the patch on
+        which the frozen operators' spectra are taken."""
+        return channel_particles(rows - 1.0, float(columns), rows, 1.0, reach)
 
     def centre_height(self, case):
         """y (cm, from the lower plate) of the Gaussian's centre."""
