@@ -29,6 +29,10 @@ ENVIRONMENT = "envs/sphstudy.yaml"
 
 # How a job runs the package: in its conda environment, that environment's python with this
 # repository's src on the path; otherwise Snakemake's own interpreter, which imports it above.
+# Not a parameter of the jobs: the rules' shell commands name it as {SPHSTUDY}, a global Snakemake
+# formats in at run time, so that the command Snakemake records (its "code") is the same text under
+# any interpreter or checkout path, and a new venv reruns nothing. The package version is a
+# parameter of the batches: a new version reruns them.
 if DeploymentMethod.CONDA in workflow.deployment_settings.deployment_method:
     SPHSTUDY = f"PYTHONPATH={shlex.quote(str(Path(workflow.basedir, 'src')))} python -m sphstudy"
 else:
@@ -56,7 +60,12 @@ except (configs.ConfigError, ValueError) as error:
 
 OUT = f"results/{STUDY.name}"
 FIGURES = figures.figure_files(STUDY.figures, STUDY.times)
-CASE_FILES = [f"results/cases/{case.name()}.nc" for case in STUDY.cases]
+# Each study has its own case files, logs and benchmarks: running, forcing or interrupting one
+# config never rewrites or deletes a file another config made (docs/study.md, "What is shared").
+CASES = f"{OUT}/cases"
+LOGS = f"results/logs/{STUDY.name}"
+BENCHMARKS = f"results/benchmarks/{STUDY.name}"
+CASE_FILES = [f"{CASES}/{case.name()}.nc" for case in STUDY.cases]
 
 
 rule all:
@@ -72,37 +81,36 @@ for name, cases in BATCHES.items():
         name:
             name
         output:
-            [f"results/cases/{case.name()}.nc" for case in cases],
+            [f"{CASES}/{case.name()}.nc" for case in cases],
         conda:
             ENVIRONMENT
         log:
-            f"results/logs/batches/{name}.log",
+            f"{LOGS}/batches/{name}.log",
         benchmark:
-            f"results/benchmarks/batches/{name}.tsv"
+            f"{BENCHMARKS}/batches/{name}.tsv"
         params:
-            sphstudy=SPHSTUDY,
             version=sphstudy.__version__,
         threads: BATCH_THREADS
         resources:
             # minutes and MB for a cluster's scheduler, from the cost model with a wide margin
             runtime=max(10, round(3 * sum(map(cost.estimated_seconds, cases)) / 60)),
         shell:
-            "{params.sphstudy} batch --jobs {threads} {output} > {log} 2>&1"
+            "{SPHSTUDY} batch --jobs {threads} {output} > {log} 2>&1"
 
 
 # A case file that no batch of this config makes stops the planning with a hint on how to make it,
 # in place of Snakemake's bare "no rule to produce".
 rule not_in_study:
     input:
-        lambda wildcards: batch.not_in_study(wildcards.case, STUDY.name),
+        lambda wildcards: batch.not_in_study(wildcards.case, STUDY.name, CASES),
     output:
-        "results/cases/{case}.nc",
+        f"{CASES}/{{case}}.nc",
     wildcard_constraints:
         case=batch.names_other_than(STUDY.cases),
     conda:
         ENVIRONMENT
     log:
-        "results/logs/not_in_study/{case}.log",
+        f"{LOGS}/not_in_study/{{case}}.log",
     shell:
         "exit 1"
 
@@ -113,7 +121,7 @@ rule study_config:
     conda:
         ENVIRONMENT
     log:
-        f"results/logs/{STUDY.name}/config.log",
+        f"{LOGS}/config.log",
     params:
         text=yaml.safe_dump(STUDY_CONFIG, sort_keys=False),  # rewritten when the config changes
     shell:
@@ -133,11 +141,9 @@ rule table:
     conda:
         ENVIRONMENT
     log:
-        f"results/logs/{STUDY.name}/table.log",
-    params:
-        sphstudy=SPHSTUDY,
+        f"{LOGS}/table.log",
     shell:
-        "{params.sphstudy} table {input.config} --cases results/cases -o {output.table} --csv {output.csv}"
+        "{SPHSTUDY} table {input.config} --cases {CASES} -o {output.table} --csv {output.csv}"
         " --optimum {output.optimum} > {log} 2>&1"
 
 
@@ -151,12 +157,10 @@ rule optimise:
     conda:
         ENVIRONMENT
     log:
-        f"results/logs/{STUDY.name}/optimise.log",
-    params:
-        sphstudy=SPHSTUDY,
+        f"{LOGS}/optimise.log",
     threads: 4
     shell:
-        "{params.sphstudy} optimise {input.table} -o {output} --jobs {threads} > {log} 2>&1"
+        "{SPHSTUDY} optimise {input.table} -o {output} --jobs {threads} > {log} 2>&1"
 
 
 # The figures, drawn in parallel: FIGURE_JOBS jobs, each drawing several figures in one process
@@ -178,12 +182,11 @@ for job, names in figures.jobs(FIGURES, FIGURE_JOBS).items():
         conda:
             ENVIRONMENT
         log:
-            f"results/logs/{STUDY.name}/{job}.log",
+            f"{LOGS}/{job}.log",
         params:
-            sphstudy=SPHSTUDY,
             folder=lambda wildcards, output: Path(output[0]).parent,
             names=" ".join(names),
             refined=lambda wildcards, input: f"--refined {input.refined}" if input.refined else "",
         shell:
-            "{params.sphstudy} figures {input.table} --cases results/cases -o {params.folder}"
+            "{SPHSTUDY} figures {input.table} --cases {CASES} -o {params.folder}"
             " --only {params.names} {params.refined} > {log} 2>&1"

@@ -1,5 +1,6 @@
 """Batches: case names read back, stable grouping, and a batch's files equal to lone runs'."""
 import collections
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -165,10 +166,10 @@ def test_cases_in_worker_processes_give_the_same_files(tmp_path):
 def test_not_in_study_names_the_command_that_makes_the_case():
     case = Case(n=21, h_over_dx=1.33)
     with pytest.raises(CaseError) as error:
-        batch.not_in_study(case.name(), "study")
+        batch.not_in_study(case.name(), "study", "results/study/cases")
     message = str(error.value)
     assert "not a case of study 'study'" in message
-    assert message.endswith(f"sphstudy run --n 21 --h-over-dx 1.33 -o results/cases/{case.name()}.nc")
+    assert message.endswith(f"sphstudy run --n 21 --h-over-dx 1.33 -o results/study/cases/{case.name()}.nc")
     with pytest.raises(CaseError, match="not a case of study 'study', and 'notes' is not a case name"):
         batch.not_in_study("notes", "study")
 
@@ -183,3 +184,31 @@ def test_the_wildcard_pattern_excludes_exactly_the_study_cases():
     assert pattern.match(f"results/cases/{other}.nc")["case"] == other
     assert pattern.match(f"results/cases/{study[0].name()}_seed1.nc") is not None
 
+
+
+def test_an_interrupted_batch_says_which_files_it_wrote(tmp_path, monkeypatch, capsys):
+    """Ctrl-C part way through a batch: the CLI's one line counts the files written and names
+    those that were not, instead of "nothing written"."""
+    from sphstudy.cli import main
+
+    cases_ = [Case(**TINY, h_over_dx=h) for h in (1.0, 1.28, 1.5)]
+    paths = [tmp_path / f"{case.name()}.nc" for case in cases_]
+    real = batch._solve_and_write
+
+    def interrupt_second(path, threads):
+        if Path(path).stem == cases_[1].name():
+            raise KeyboardInterrupt
+        return real(path, threads)
+
+    monkeypatch.setattr(batch, "_solve_and_write", interrupt_second)
+    with pytest.raises(KeyboardInterrupt) as caught:
+        batch.run(paths, jobs=1, log=open(tmp_path / "log", "w"))
+    assert caught.value.outcome == (f"1 of 3 case files written; not written: "
+                                    f"{cases_[1].name()}, {cases_[2].name()}")
+    assert paths[0].exists() and not paths[1].exists() and not paths[2].exists()
+    paths[0].unlink()
+    assert main(["batch", *map(str, paths)]) == 130
+    line = capsys.readouterr().err.strip()
+    assert line == (f"sphstudy batch: interrupted; 1 of 3 case files written; not written: "
+                    f"{cases_[1].name()}, {cases_[2].name()}"), line
+    assert "nothing written" not in line

@@ -21,10 +21,14 @@ from sphstudy.solver import solve
 
 ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile")]
+# Snakemake and its jobs import this checkout's package, whatever the folder they run in.
+ENV = {**os.environ, "PYTHONPATH": os.pathsep.join(
+    [str(ROOT / "src"), *filter(None, [os.environ.get("PYTHONPATH")])])}
 
 
 def snakemake(workdir, *args, check=True, **kwargs):
     """Run snakemake on the repository's Snakefile in ``workdir``; the finished process."""
+    kwargs.setdefault("env", ENV)
     result = subprocess.run([*SNAKEMAKE, *args], cwd=workdir, capture_output=True, text=True, **kwargs)
     if check and result.returncode != 0:
         raise AssertionError(result.stdout[-3000:] + result.stderr[-3000:])
@@ -75,10 +79,11 @@ def test_dry_run_plans_each_batch_once_and_every_case_in_one(tmp_path, config):
     path = ROOT / "params" / config
     result = snakemake(tmp_path, "-n", "--configfile", str(path))
     jobs, plan = expected_jobs(path)
+    the_study = load_study(path)
     assert planned_jobs(result) == jobs
     outputs = planned_outputs(result)
     for name, members in plan.items():
-        assert outputs[name] == [f"results/cases/{case.name()}.nc" for case in members]
+        assert outputs[name] == [f"results/{the_study.name}/cases/{case.name()}.nc" for case in members]
     assert not (tmp_path / "results").exists()
 
 
@@ -111,12 +116,12 @@ def test_typo_stops_before_any_job(tmp_path):
 @pytest.mark.slow
 def test_a_case_outside_the_config_gets_a_hint_not_a_missing_rule(tmp_path):
     other = Case(n=41, h_over_dx=1.33).name()
-    result = snakemake(tmp_path, "-n", f"results/cases/{other}.nc", check=False)
+    result = snakemake(tmp_path, "-n", f"results/study/cases/{other}.nc", check=False)
     assert result.returncode != 0
     text = result.stdout + result.stderr
     assert "MissingRuleException" not in text
-    assert (f"results/cases/{other}.nc: not a case of study 'study'; add it to that config" in text
-            and f"sphstudy run --h-over-dx 1.33 -o results/cases/{other}.nc" in text)
+    assert (f"results/study/cases/{other}.nc: not a case of study 'study'; add it to that config" in text
+            and f"sphstudy run --h-over-dx 1.33 -o results/study/cases/{other}.nc" in text)
 
 
 @pytest.mark.skipif(importlib.util.find_spec("snakemake_executor_plugin_slurm") is None,
@@ -164,7 +169,7 @@ def check_tiny_results(workdir):
     table = load_table(workdir / "results" / "tiny")
     assert dict(table.case.sizes) == {"n": 2, "h_over_dx": 2, "ghost": 2}
     for name, errors in reference_errors(the_study).items():
-        with xr.open_dataset(workdir / "results" / "cases" / f"{name}.nc") as ds:
+        with xr.open_dataset(workdir / "results" / "tiny" / "cases" / f"{name}.nc") as ds:
             a = ds.attrs
             point = table.sel(n=a["n"], h_over_dx=a["h_over_dx"], ghost=bool(a["ghost"]))
             assert str(point.case.values) == name and str(point.status.values) == a["status"]
@@ -186,7 +191,7 @@ def test_tiny_study_end_to_end(tmp_path):
     assert list(table.status.sel(n=21, h_over_dx=1.0).values) == ["refused", "refused"]
 
     # Each case's summary line is in its batch's log, under its name.
-    logs = "".join(p.read_text() for p in (tmp_path / "results" / "logs" / "batches").glob("*.log"))
+    logs = "".join(p.read_text() for p in (tmp_path / "results" / "logs" / "tiny" / "batches").glob("*.log"))
     for case in load_study(tmp_path / "tiny.yaml").cases:
         assert len(re.findall(rf"\] {re.escape(case.name())}: (completed|refused)", logs)) == 1
 
@@ -198,7 +203,7 @@ def test_tiny_study_end_to_end(tmp_path):
         errors = {}
         for h in (1.0, 1.3):
             name = Case(n=row.n, h_over_dx=h, ghost=row.ghost, dt=0.1, t_end=1.0, times=(0.5,)).name()
-            with xr.open_dataset(tmp_path / "results" / "cases" / f"{name}.nc") as ds:
+            with xr.open_dataset(tmp_path / "results" / "tiny" / "cases" / f"{name}.nc") as ds:
                 if "centre_error" in ds:
                     errors[h] = abs(float(ds.centre_error.sel(time=1.0)))
         assert row.h_over_dx == min(errors, key=errors.get)
@@ -232,15 +237,15 @@ def test_tiny_study_end_to_end(tmp_path):
     # Forcing one case file reruns only the batch that holds it.
     target = Case(n=21, h_over_dx=1.3, dt=0.1, t_end=1.0, times=(0.5,)).name()
     forced = snakemake(tmp_path, "-n", "--configfile", "tiny.yaml", *SMALL_BATCHES, "-f",
-                       f"results/cases/{target}.nc")
+                       f"results/tiny/cases/{target}.nc")
     (rule, outputs), = planned_outputs(forced).items()
-    assert rule.startswith("batch_") and f"results/cases/{target}.nc" in outputs
+    assert rule.startswith("batch_") and f"results/tiny/cases/{target}.nc" in outputs
 
     # Adding a value reruns only the batches holding new cases (4 new h/dx = 1.4 cases), then gathers.
     (tmp_path / "tiny.yaml").write_text(TINY.replace("1.3]", "1.3, 1.4]"))
     planned = snakemake(tmp_path, "-n", "--configfile", "tiny.yaml", *SMALL_BATCHES)
     batches = {rule: files for rule, files in planned_outputs(planned).items() if rule.startswith("batch_")}
-    new = {f"results/cases/{Case(n=n, h_over_dx=1.4, ghost=g, dt=0.1, t_end=1.0, times=(0.5,)).name()}.nc"
+    new = {f"results/tiny/cases/{Case(n=n, h_over_dx=1.4, ghost=g, dt=0.1, t_end=1.0, times=(0.5,)).name()}.nc"
            for n in (11, 21) for g in (False, True)}
     assert new <= {file for files in batches.values() for file in files}
     assert all(set(files) & new for files in batches.values())  # no batch without a new case
@@ -277,10 +282,10 @@ def test_a_killed_study_resumes_after_unlock(tmp_path):
     # Cases slow enough (n = 41 to t = 8 s, 8000 Euler steps) that the kill lands among the batches.
     (tmp_path / "tiny.yaml").write_text(TINY.replace("[11, 21]", "[11, 41]").replace(
         "dt: 0.1\n  t_end: 1.0\n  times: [0.5]", "dt: 0.001\n  t_end: 8.0\n  times: [0.5]"))
-    cases = tmp_path / "results" / "cases"
+    cases = tmp_path / "results" / "tiny" / "cases"
     process = subprocess.Popen([*SNAKEMAKE, "-j2", "--configfile", "tiny.yaml", *SMALL_BATCHES],
                                cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                               start_new_session=True)
+                               start_new_session=True, env=ENV)
     try:
         assert _wait_for(lambda: cases.is_dir() and any(cases.glob("*.nc")), 120)
     finally:
@@ -351,3 +356,88 @@ def test_tiny_study_through_the_slurm_profile_for_real(tmp_path):
     rules = {line.split()[0] for line in jobs if line.endswith("COMPLETED")}
     the_study = load_study(tmp_path / "tiny.yaml")
     assert {f"rule_{name}" for name in batch.plan(the_study.cases, 0.01)} | {"rule_table"} <= rules
+
+
+# Two configs with cases in common: "first" (the four cases below) and "second" (the same four and
+# four more), tiny (n = 11, to t = 0.5 s).
+FIRST = """
+name: first
+grid:
+  n: [11]
+  h_over_dx: [1.0, 1.3]
+  ghost: [false, true]
+fixed: {dt: 0.01, t_end: 0.5, times: [0.5]}
+figures: []
+"""
+SECOND = FIRST.replace("name: first", "name: second").replace("[1.0, 1.3]", "[1.0, 1.3, 1.5, 1.8]")
+
+
+def _files_and_mtimes(folder):
+    return {path: path.stat().st_mtime_ns for path in sorted(folder.rglob("*")) if path.is_file()}
+
+
+@pytest.mark.slow
+def test_forcing_and_interrupting_one_config_leaves_another_configs_files_alone(tmp_path):
+    (tmp_path / "first.yaml").write_text(FIRST)
+    (tmp_path / "second.yaml").write_text(SECOND)
+    snakemake(tmp_path, "-j2", "--configfile", "first.yaml")
+    first = {folder: _files_and_mtimes(tmp_path / "results" / folder)
+             for folder in ("first", "logs/first", "benchmarks/first")}
+    assert len(first["first"]) == 4 + 4 and first["logs/first"] and first["benchmarks/first"]
+    # The second config, forced (-F: every job, as after a code change) and interrupted by Ctrl-C
+    # (SIGINT to the terminal's process group) once its batch has started.
+    log = tmp_path / "results" / "logs" / "second" / "batches"
+    process = subprocess.Popen([*SNAKEMAKE, "-j2", "-F", "--configfile", "second.yaml"], cwd=tmp_path,
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+                               env=ENV)
+    try:
+        assert _wait_for(lambda: log.is_dir() and any(log.glob("*.log")), 120)
+    finally:
+        os.killpg(process.pid, signal.SIGINT)
+        process.wait(timeout=120)
+    assert process.returncode != 0
+    assert {folder: _files_and_mtimes(tmp_path / "results" / folder) for folder in first} == first
+    # and finished, it too leaves them alone; its table is made from its own case files
+    snakemake(tmp_path, "-j2", "--configfile", "second.yaml")
+    assert {folder: _files_and_mtimes(tmp_path / "results" / folder) for folder in first} == first
+    assert len(list((tmp_path / "results" / "second" / "cases").glob("*.nc"))) == 8
+
+
+SITECUSTOMIZE = '''
+import os
+if os.environ.get("SPHSTUDY_TEST_FAIL"):  # the case to fail, by name, with an unexpected error
+    import pathlib
+    from sphstudy import batch
+    real = batch._solve_and_write
+    def _fail(path, threads):
+        if pathlib.Path(path).stem == os.environ["SPHSTUDY_TEST_FAIL"]:
+            raise RuntimeError("pretend a bug")
+        return real(path, threads)
+    batch._solve_and_write = _fail
+'''
+
+
+@pytest.mark.slow
+def test_a_failed_case_leaves_the_other_finished_cases_of_its_batch(tmp_path):
+    (tmp_path / "first.yaml").write_text(FIRST)
+    (tmp_path / "hook").mkdir()
+    (tmp_path / "hook" / "sitecustomize.py").write_text(SITECUSTOMIZE)
+    the_study = load_study(tmp_path / "first.yaml")
+    assert len(batch.plan(the_study.cases)) == 1  # one batch holds the four cases
+    broken = the_study.cases[1].name()
+    env = {**os.environ, "SPHSTUDY_TEST_FAIL": broken,
+           "PYTHONPATH": os.pathsep.join([str(tmp_path / "hook"), str(ROOT / "src"),
+                                          ENV["PYTHONPATH"]])}
+    failed = snakemake(tmp_path, "-j1", "--configfile", "first.yaml", check=False, env=env)
+    assert failed.returncode != 0
+    cases = tmp_path / "results" / "first" / "cases"
+    assert sorted(p.stem for p in cases.glob("*.nc")) == sorted(
+        c.name() for c in the_study.cases if c.name() != broken)
+    for path in cases.glob("*.nc"):
+        with xr.open_dataset(path) as ds:
+            assert ds.attrs["status"] == "completed"
+    log = (tmp_path / "results" / "logs" / "first" / "batches" / "batch_0.log").read_text()
+    assert f"{broken}: FAILED: RuntimeError: pretend a bug" in log
+    # Without the fault the next run completes the study.
+    snakemake(tmp_path, "-j1", "--configfile", "first.yaml")
+    assert len(list(cases.glob("*.nc"))) == 4

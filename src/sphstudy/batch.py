@@ -62,15 +62,16 @@ def names_other_than(cases, suffix=".nc"):
     return f"(?!(?:{names}){re.escape(suffix)}$)[^/]+" if names else "[^/]+"
 
 
-def not_in_study(stem, study_name):
-    """Raise the error that explains how to make the case file ``stem``.nc, which no batch of the
-    study ``study_name`` makes: add it to a config, or run it alone with the command given."""
+def not_in_study(stem, study_name, folder="results/cases"):
+    """Raise the error that explains how to make the case file ``folder``/``stem``.nc, which no
+    batch of the study ``study_name`` makes: add it to a config, or run it alone with the command
+    given."""
+    path = f"{folder}/{stem}.nc"
     try:
-        command = shlex.join(["sphstudy", "run", *cli_args(case_from_name(stem)),
-                              "-o", f"results/cases/{stem}.nc"])
+        command = shlex.join(["sphstudy", "run", *cli_args(case_from_name(stem)), "-o", path])
     except CaseError as error:
-        raise CaseError(f"results/cases/{stem}.nc: not a case of study {study_name!r}, and {error}") from None
-    raise CaseError(f"results/cases/{stem}.nc: not a case of study {study_name!r}; add it to that "
+        raise CaseError(f"{path}: not a case of study {study_name!r}, and {error}") from None
+    raise CaseError(f"{path}: not a case of study {study_name!r}; add it to that "
                     f"config (or pass another with --configfile), or run it alone: {command}")
 
 
@@ -114,20 +115,36 @@ def run(paths, jobs=1, log=sys.stdout):
         lines = workers(delayed(_guarded)(path, 1) for path in paths)
     else:
         lines = (_guarded(path, jobs) for path in paths)
-    failed = 0
-    for k, (ok, line) in enumerate(lines, start=1):
-        failed += not ok
-        print(f"[{k}/{len(paths)}, {time.perf_counter() - start:.1f} s] {line}", file=log, flush=True)
+    failed, written = 0, set()
+    try:
+        for k, (ok, line, path) in enumerate(lines, start=1):
+            failed += not ok
+            if ok:
+                written.add(path)
+            print(f"[{k}/{len(paths)}, {time.perf_counter() - start:.1f} s] {line}", file=log, flush=True)
+    except BaseException as stop:  # Ctrl-C, SIGTERM: say what is on disk, for the CLI's one line
+        stop.outcome = interrupted_outcome(paths, written)
+        raise
     return failed
 
 
+def interrupted_outcome(paths, written):
+    """The end of the line a batch stopped part way prints: how many of its files were written and
+    the names of those that were not (each file is written whole or not at all)."""
+    missing = [Path(path).stem for path in paths if path not in written]
+    if not missing:
+        return f"all {len(paths)} case files written"
+    return (f"{len(written)} of {len(paths)} case files written; not written: "
+            f"{', '.join(missing)}")
+
+
 def _guarded(path, threads):
-    """(True, line) of ``_solve_and_write``, or (False, the error) for an unexpected failure, so
+    """(True, line, path) of ``_solve_and_write``, or (False, the error, path) for an unexpected failure, so
     that one case's bug or memory error does not stop the rest of its batch."""
     try:
-        return True, _solve_and_write(path, threads)
+        return True, _solve_and_write(path, threads), path
     except Exception as error:  # noqa: BLE001  (reported, counted, and the job then fails)
-        return False, f"{Path(path).stem}: FAILED: {type(error).__name__}: {error}"
+        return False, f"{Path(path).stem}: FAILED: {type(error).__name__}: {error}", path
 
 
 def add_command(sub):

@@ -415,5 +415,6 @@ def _stopped(command, stop, where=""):
     its exit status, 128 + the signal's number as a shell gives."""
     signum = stop.signum if isinstance(stop, Terminated) else signal.SIGINT
     what = "interrupted" if signum == signal.SIGINT else str(stop)
-    print(f"sphstudy {command}: {what}{where}; nothing written", file=sys.stderr)
+    outcome = getattr(stop, "outcome", "nothing written")  # a batch says which of its files it wrote
+    print(f"sphstudy {command}: {what}{where}; {outcome}", file=sys.stderr)
     return 128 + signum
