@@ -401,6 +401,15 @@ def test_forcing_and_interrupting_one_config_leaves_another_configs_files_alone(
     snakemake(tmp_path, "-j2", "--configfile", "second.yaml")
     assert {folder: _files_and_mtimes(tmp_path / "results" / folder) for folder in first} == first
     assert len(list((tmp_path / "results" / "second" / "cases").glob("*.nc"))) == 8
+    # Another interpreter (a new venv; here a link to this one) reruns nothing: its path is in no
+    # job's parameters or recorded command.
+    (tmp_path / "venv").mkdir()
+    (tmp_path / "venv" / "python").symlink_to(sys.executable)
+    other = [str(tmp_path / "venv" / "python"), *SNAKEMAKE[1:]]
+    for config in ("first.yaml", "second.yaml"):
+        result = subprocess.run([*other, "-n", "--configfile", config], cwd=tmp_path, env=ENV,
+                                capture_output=True, text=True, check=True)
+        assert "Nothing to be done" in result.stdout, result.stdout
 
 
 SITECUSTOMIZE = '''
