@@ -39,20 +39,41 @@ else:
     SPHSTUDY = f"{shlex.quote(sys.executable)} -m sphstudy"
 
 # Without --configfile the default study is read, and --config KEY=VALUE overrides keys of it.
+DEFAULT_CONFIG = str(Path(workflow.basedir, "params", "study.yaml"))
 if not workflow.overwrite_configfiles:
 
-    configfile: str(Path(workflow.basedir, "params", "study.yaml"))
+    configfile: DEFAULT_CONFIG
 
 
 # Execution settings, not part of the study (docs/study.md, "How it runs"): estimated seconds of
 # work per batch, cores per batch job, and how many jobs draw the figures. Fixed numbers, not the
 # cores at hand, so that a cluster job re-reading this file makes the same rules.
 EXECUTION = {"batch_seconds": batch.TARGET_SECONDS, "batch_threads": 1, "figure_jobs": 2}
-BATCH_SECONDS = float(config.get("batch_seconds", EXECUTION["batch_seconds"]))
-BATCH_THREADS = int(config.get("batch_threads", EXECUTION["batch_threads"]))
-FIGURE_JOBS = int(config.get("figure_jobs", EXECUTION["figure_jobs"]))
-STUDY_CONFIG = {k: v for k, v in config.items() if k not in EXECUTION}
+
+
+def execution_setting(settings, key):
+    """The execution setting ``key`` of ``settings``, checked: a number > 0 (batch_seconds) or a
+    whole number >= 1."""
+    value = settings.get(key, EXECUTION[key])
+    whole = key != "batch_seconds"
+    if isinstance(value, bool) or not isinstance(value, int if whole else (int, float)) or not (
+            value >= 1 if whole else 0 < value < float("inf")):
+        raise configs.ConfigError(f"{key} = {value!r}: must be " + (
+            "a whole number >= 1" if whole else "a number of seconds > 0"))
+    return value
+
+
+# One reading of the config: Snakemake has already parsed the files into `config` (YAML 1.1,
+# duplicate keys kept), so the study is built from the files the user named, read again strictly
+# (configs.StrictLoader), with the --config overrides on top (configs.read_configs).
 try:
+    RAW_CONFIG = configs.read_configs(
+        [str(path) for path in workflow.overwrite_configfiles] or [DEFAULT_CONFIG],
+        dict(workflow.config_settings.config))
+    BATCH_SECONDS = float(execution_setting(RAW_CONFIG, "batch_seconds"))
+    BATCH_THREADS = execution_setting(RAW_CONFIG, "batch_threads")
+    FIGURE_JOBS = execution_setting(RAW_CONFIG, "figure_jobs")
+    STUDY_CONFIG = {k: v for k, v in RAW_CONFIG.items() if k not in EXECUTION}
     STUDY = configs.load_study(STUDY_CONFIG, schema=Path(workflow.basedir, "params", "schema.yaml"))
     BATCHES = batch.plan(STUDY.cases, BATCH_SECONDS)
 except (configs.ConfigError, ValueError) as error:

@@ -15,7 +15,7 @@ properties:
   name:
     description: "a folder name (letters, digits, '_', '.', '-'; not cases, logs or benchmarks): gathered outputs go to results/<name>/"
     type: string
-    pattern: "^[A-Za-z0-9][A-Za-z0-9_.-]*$"
+    pattern: "^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$"
     not: {enum: [cases, logs, benchmarks]}
   grid:
     description: "a mapping of Case parameters to sweep; the study runs the full Cartesian product of their values"

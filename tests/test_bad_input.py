@@ -282,6 +282,55 @@ CONFIGS = [
     ("name: cases\ngrid: {n: [11]}\n", ["name", "'cases'"]),
 ]
 
+# Configs that Snakemake's own reading (YAML 1.1) takes, given the same one-line verdict by
+# load_study on the file and by the Snakefile under `snakemake -n --configfile`
+# (test_workflow.py runs each through Snakemake).
+BOTH_WAYS = [
+    ("name: x\nname: y\ngrid: {n: [11]}\n", ["line 2", "duplicate key 'name'"]),
+    ("name: x\ngrid: {n: [021]}\n", ["line 2", "021", "17", "21"]),
+    ("name: x\ngrid: {n: [11]}\nfixed: {t_end: 1:00}\n", ["line 3", "1:00", "60"]),
+    ("name: x\ngrid: {n: [11]}\nfixed: {ghost: yes}\n", ["yes", "True"]),
+    ("name: x\nfixd: {n: 11}\ngrid: {n: [11]}\n", ["'fixd'", "did you mean fixed"]),
+    ("name: x\ngrid: {n: [11]}\noptimize: true\n", ["'optimize'", "did you mean optimise"]),
+    ("name: x\n__use_yte__: true\ngrid: {n: [11]}\n", ["__use_yte__", "code"]),
+    ('name: "nl\\n"\ngrid: {n: [11]}\n', ["name = 'nl\\n'", "folder name"]),
+    ("name: x\ngrid: {n: {start: 11, stop: .inf, step: 10}}\n", ["grid/n/stop = inf", "finite"]),
+    ("name: x\ngrid: {t_end: {start: 0.1, stop: 100, step: 1.0e-6}}\n", ["grid/t_end", "limit of 20000"]),
+    ("name: x\ncases: [5]\n", ["cases", "5"]),
+]
+CONFIGS += BOTH_WAYS + [
+    ("name: " + "x" * 300 + "\ngrid: {n: [11]}\n", ["name", "xxx"]),
+    ("name: x\ngrid: null\n", ["grid = None"]),
+    ("name: x\ngrid: {}\n", ["grid"]),
+    ("name: x\ngrid: {n: 21}\n", ["grid/n = 21"]),
+    ("name: x\nfixed: [1, 2]\ngrid: {n: [11]}\n", ["fixed = [1, 2]"]),
+    ("name: x\ngrid: {n: {start: 11, stop: 21, step: 0}}\n", ["grid/n", "step", "0"]),
+    ("name: x\ngrid: {n: [11]}\noptimise: 'false'\n", ["optimise = 'false'", "true or false"]),
+    ("a: &a [1, 1, 1, 1, 1, 1, 1, 1, 1, 1]\nb: &b [*a, *a, *a, *a, *a, *a, *a, *a, *a, *a]\n"
+     "c: &c [*b, *b, *b, *b, *b, *b, *b, *b, *b, *b]\nd: &d [*c, *c, *c, *c, *c, *c, *c, *c, *c, *c]\n"
+     "e: &e [*d, *d, *d, *d, *d, *d, *d, *d, *d, *d]\nname: x\ngrid: {n: [11]}\nfixed: {times: *e}\n",
+     ["more than 100000 values"]),
+    ("name: x\ngrid: {n: [11], h_over_dx: [1.0, 1.1, 1.2, 1.3, 1.4, 1.5, 1.6, 1.7, 1.8, 1.9],"
+     " Ti: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10], Tb: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10],"
+     " alpha: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10], t_end: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]}\n",
+     ["100000 cases", "limit of 20000"]),
+]
+
+
+@pytest.mark.parametrize("data, words", [
+    (b"\xff\xfen\x00a\x00m\x00e\x00", ["not UTF-8"]),  # UTF-16
+    (b"\x89PNG\r\n\x1a\n\x00\x00", ["not UTF-8"]),
+    (b"name: x\x00\n", ["binary"]),
+    (b"name: [x\n", ["not YAML"]),
+])
+def test_a_config_that_is_not_yaml_text(workdir, tmp_path, data, words):
+    (tmp_path / "config.yaml").write_bytes(data)
+    with pytest.raises(ConfigError) as caught:
+        load_study(tmp_path / "config.yaml", schema=SCHEMA)
+    one_line(str(caught.value), words)
+    (tmp_path / "config.yaml").unlink()
+    workdir()
+
 
 @pytest.mark.parametrize("text, words", CONFIGS, ids=[t.replace("\n", " ")[:50] for t, _ in CONFIGS])
 def test_bad_config(workdir, tmp_path, text, words):

@@ -450,3 +450,45 @@ def test_a_failed_case_leaves_the_other_finished_cases_of_its_batch(tmp_path):
     # Without the fault the next run completes the study.
     snakemake(tmp_path, "-j1", "--configfile", "first.yaml")
     assert len(list(cases.glob("*.nc"))) == 4
+
+
+from test_bad_input import BOTH_WAYS  # noqa: E402  (the shared table of bad configs)
+
+
+@pytest.mark.parametrize("text, words", BOTH_WAYS, ids=[t.replace("\n", " ")[:40] for t, _ in BOTH_WAYS])
+def test_the_snakefile_gives_a_bad_config_the_verdict_load_study_gives(tmp_path, text, words):
+    """One reading of a config: Snakemake parses --configfile its own way (YAML 1.1, duplicates
+    kept), the Snakefile reads the file again strictly and stops with load_study's line."""
+    (tmp_path / "bad.yaml").write_text(text)
+    with pytest.raises(Exception) as caught:
+        load_study(tmp_path / "bad.yaml", schema=ROOT / "params" / "schema.yaml")
+    result = snakemake(tmp_path, "-n", "--configfile", "bad.yaml", check=False)
+    assert result.returncode != 0
+    last = result.stderr.strip().splitlines()[-1]
+    assert last == f"invalid study config: {caught.value}", result.stderr[-2000:]
+    assert "Traceback" not in result.stderr and all(word in last for word in words), last
+    assert not (tmp_path / "results").exists()
+
+
+@pytest.mark.parametrize("override, words", [
+    ("t_end=10", ["'t_end' is a Case parameter", "fixed"]),
+    ("fixd={n: 11}", ["'fixd'", "did you mean fixed"]),
+    ("batch_seconds=fast", ["batch_seconds = 'fast'", "> 0"]),
+    ("grid={n: [021]}", ["021", "17"]),
+])
+def test_a_bad_override_names_its_key(tmp_path, override, words):
+    result = snakemake(tmp_path, "-n", "--config", override, check=False)
+    last = result.stderr.strip().splitlines()[-1]
+    assert result.returncode != 0 and last.startswith("invalid study config: ")
+    assert "Traceback" not in result.stderr and all(word in last for word in words), last
+
+
+def test_an_override_in_braces_is_read_as_yaml(tmp_path):
+    """--config 'grid={...}': Snakemake passes every scalar in it as text; the Snakefile reads them
+    as the same line in a file would, numbers as numbers (merged into the default grid)."""
+    result = snakemake(tmp_path, "-n", "--config", "grid={n: [21], h_over_dx: [1.2, 1.25]}")
+    the_study = load_study({**yaml.safe_load((ROOT / "params" / "study.yaml").read_text()),
+                            "grid": {"n": [21], "h_over_dx": [1.2, 1.25], "ghost": [False, True]}})
+    planned = {file for files in planned_outputs(result).values() for file in files}
+    assert {f"results/study/cases/{case.name()}.nc" for case in the_study.cases} <= planned
+    assert len(the_study.cases) == 4

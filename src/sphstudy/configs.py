@@ -81,12 +81,96 @@ def _check_core(node, value):
                       f"read it alike (e.g. 21, 0.001, 1.0e-3, 60.0, true) or quote it as text")
 
 
+# The most cases a config may name, counted before any is built: a tiny range step or a YAML alias
+# bomb stops with one line instead of filling the memory.
+MAX_CASES = 20000
+# The most values (YAML nodes, aliases followed) a config may hold.
+MAX_VALUES = 100000
+# Top-level keys of a config; Snakemake's execution settings (Snakefile) are read there, not here.
+KEYS = ("name", "grid", "fixed", "cases", "figures", "optimise")
+
+
 def read_config(path):
-    """The config in the YAML file ``path`` (StrictLoader); ConfigError if it is missing."""
-    if not Path(path).is_file():
+    """The config in the YAML file ``path`` (StrictLoader, UTF-8); ConfigError in one line if it is
+    missing, not UTF-8 text, or not YAML."""
+    path = Path(path)
+    if not path.is_file():
         raise ConfigError(f"config = {str(path)!r}: no such file")
-    with open(path) as handle:
-        return yaml.load(handle, Loader=StrictLoader)
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise ConfigError(f"config = {str(path)!r}: not UTF-8 text (byte {error.start}); save it "
+                          "as UTF-8") from None
+    if "\0" in text:
+        raise ConfigError(f"config = {str(path)!r}: a binary file, not YAML text")
+    return read_config_text(text, where=f"config = {str(path)!r}")
+
+
+def read_config_text(text, where="config"):
+    """The YAML ``text`` read by StrictLoader; ConfigError in one line if it is not YAML."""
+    try:
+        return yaml.load(text, Loader=StrictLoader)
+    except yaml.MarkedYAMLError as error:
+        mark = error.problem_mark
+        line = f" line {mark.line + 1}" if mark is not None else ""
+        raise ConfigError(f"{where}:{line} not YAML: {error.problem}") from None
+    except yaml.YAMLError as error:
+        raise ConfigError(f"{where}: not YAML: {' '.join(str(error).split())}") from None
+
+
+def read_configs(paths, overrides=None):
+    """The config the Snakefile runs: the YAML files ``paths`` (its --configfile, in order) read
+    strictly and merged as Snakemake merges them (a mapping updates a mapping key by key), then the
+    ``overrides`` of --config KEY=VALUE on top. Snakemake hands the overrides over as it parsed
+    them: a number or true/false, text, or (for a value in braces or brackets) YAML whose every
+    scalar is text; text is read here as YAML 1.2 (StrictLoader), so that grid={n: [21]} gives
+    the number 21, as the same line in a file would."""
+    config = {}
+    for path in paths:
+        _merge(config, read_config(path), str(path))
+    for key, value in (overrides or {}).items():
+        _merge(config, {key: _override(key, value)}, f"--config {key}")
+    return config
+
+
+def _merge(config, other, where):
+    if not isinstance(other, Mapping):
+        raise ConfigError(f"config = {where!r}: must be a mapping with the keys name, grid or cases, "
+                          "fixed, figures")
+    for key, value in other.items():
+        if isinstance(value, Mapping) and isinstance(config.get(key), Mapping):
+            config[key] = dict(config[key])
+            _merge(config[key], value, where)
+        else:
+            config[key] = value
+
+
+def _override(key, value):
+    """A --config value as Snakemake parsed it, its text read strictly (see ``read_configs``)."""
+    if isinstance(value, str):
+        return read_config_text(value, where=f"--config {key}={value}") if value.strip() else value
+    if isinstance(value, Mapping):
+        return {_override(key, k): _override(key, v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_override(key, v) for v in value]
+    return value
+
+
+def _count_values(value, budget=MAX_VALUES):
+    """Raise ConfigError if ``value`` holds more than ``budget`` values, aliases counted each time
+    they appear (what checking and expanding it would visit)."""
+    stack, seen = [value], 0
+    while stack:
+        item = stack.pop()
+        seen += 1
+        if seen > budget:
+            raise ConfigError(f"config: more than {budget} values (YAML aliases repeated?); a config "
+                              "lists its cases' values, at most this many")
+        if isinstance(item, Mapping):
+            stack.extend(item.keys())
+            stack.extend(item.values())
+        elif isinstance(item, (list, tuple)):
+            stack.extend(item)
 
 
 @dataclass(frozen=True)
@@ -119,18 +203,36 @@ def load_study(config, schema=None):
     if not isinstance(config, Mapping):
         config = read_config(config)
     if not isinstance(config, Mapping):
-        raise ConfigError(f"config = {config!r}: must be a mapping with the keys name, grid or cases, "
-                          "fixed, figures")
+        raise ConfigError(f"config = {_short(config)}: must be a mapping with the keys name, grid or "
+                          "cases, fixed, figures")
+    _count_values(config)
+    _check_keys(config)
     if schema is not None:
         check_schema(config, schema)
     if "name" not in config:
         raise ConfigError("config: no name (the study's folder, results/<name>/)")
+    _check_name(config["name"])
+    for section in ("grid", "fixed"):
+        if section in config and not isinstance(config[section], Mapping):
+            raise ConfigError(f"{section} = {_short(config[section])}: must be a mapping of Case "
+                              "parameters to values")
+    if not isinstance(config.get("cases") or [], list) or not all(
+            isinstance(extra, Mapping) for extra in config.get("cases") or []):
+        raise ConfigError(f"cases = {_short(config['cases'])}: must be a list of mappings of Case "
+                          "parameters, one per extra case")
     fixed = dict(config.get("fixed") or {})
     _check_names("fixed", fixed)
     entries = []  # (where, parameters, sections naming them, notes)
     if "grid" in config:
+        if not config["grid"]:
+            raise ConfigError("grid = {}: must name at least one Case parameter to sweep")
+        _check_names("grid", config["grid"])
+        counts = {name: _grid_count(name, spec) for name, spec in config["grid"].items()}
+        if math.prod(counts.values()) > MAX_CASES:
+            raise ConfigError(f"grid: {' x '.join(map(str, counts.values()))} = "
+                              f"{math.prod(counts.values())} cases, above the limit of {MAX_CASES} "
+                              "(configs.MAX_CASES); split the study or widen the steps")
         grid = {name: _grid_values(name, spec) for name, spec in config["grid"].items()}
-        _check_names("grid", grid)
         for values in itertools.product(*grid.values()):
             parameters = {**fixed, **dict(zip(grid, values))}
             entries.append(("grid", parameters, [("grid", grid), ("fixed", fixed)], {}))
@@ -154,7 +256,10 @@ def load_study(config, schema=None):
     grid_axes = axes if fills_product([[getattr(c, a) for c in cases.values()] for a in axes]) else []
     if "figures" in config:
         figures = tuple(config["figures"])
-        check_figures(figures, grid_axes, "this study")
+        try:
+            check_figures(figures, grid_axes, "this study")
+        except CaseError as error:
+            raise ConfigError(str(error)) from None
     else:  # the paper's figures that its grid can make
         figures = tuple(name for name in PAPER_FIGURES if set(FIGURES[name].needs) <= set(grid_axes))
     optimise = bool(config.get("optimise", False))
@@ -215,6 +320,30 @@ def _decimals(value):
     return len(text.partition(".")[2])
 
 
+def _grid_count(name, spec):
+    """How many values the grid entry ``spec`` gives, counted without expanding a range."""
+    if isinstance(spec, (list, tuple)):
+        if not spec:
+            raise ConfigError(f"grid/{name} = []: must list at least one value")
+        return len(spec)
+    if not isinstance(spec, Mapping):
+        raise ConfigError(f"grid/{name} = {_short(spec)}: must be a list of values, e.g. [{_short(spec)}], "
+                          "or a range {start, stop, step}")
+    if set(spec) != {"start", "stop", "step"}:
+        raise ConfigError(f"grid/{name} = {_short(spec)}: a range has exactly the keys start, stop, step")
+    start, stop, step = (spec[key] for key in ("start", "stop", "step"))
+    for key, value in spec.items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise ConfigError(f"grid/{name}/{key} = {_short(value)}: must be a finite number")
+    if not step > 0:
+        raise ConfigError(f"grid/{name}/step = {step!r}: must be > 0")
+    count = (stop - start) / step + 1
+    if not count < MAX_CASES + 1:
+        raise ConfigError(f"grid/{name} = {dict(spec)!r}: about {count:.3g} values, above the limit "
+                          f"of {MAX_CASES} cases (configs.MAX_CASES); widen the step")
+    return max(0, math.floor((stop - start) / step + 1e-9) + 1)
+
+
 def _grid_values(name, spec):
     if not isinstance(spec, Mapping):
         return list(spec)
@@ -222,6 +351,41 @@ def _grid_values(name, spec):
     if not values:
         raise ConfigError(f"grid/{name} = {dict(spec)!r}: the range is empty (start > stop)")
     return values
+
+
+def _short(value, limit=60):
+    """repr(value), cut to ``limit`` characters."""
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def _check_keys(config):
+    """Raise ConfigError naming a top-level key that is not a config key: a misspelling (with the
+    key meant), a Case parameter given alone (it goes under fixed), or Snakemake's __use_yte__
+    (templating runs code; configs the package reads are data)."""
+    for key in config:
+        if key in KEYS:
+            continue
+        if key == "__use_yte__":
+            raise ConfigError("config: __use_yte__ is refused: a YTE template is code that Snakemake "
+                              "runs, and a study config is data (docs/study.md, \"Configs\")")
+        if key in PARAMETERS:
+            raise ConfigError(f"config: {key!r} is a Case parameter, not a config key: put it under "
+                              f"fixed (fixed: {{{key}: ...}}, or --config 'fixed={{{key}: ...}}')")
+        close = difflib.get_close_matches(str(key), KEYS, n=1)
+        hint = f"did you mean {close[0]}? " if close else ""
+        raise ConfigError(f"config: unknown key {_short(key)} ({hint}keys: {', '.join(KEYS)})")
+
+
+# A study name reaches file paths and shell commands: the whole text must match (re.fullmatch,
+# not the schema's search, whose $ also matches before a final newline).
+NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")
+
+
+def _check_name(name):
+    if not isinstance(name, str) or not NAME.fullmatch(name) or name in ("cases", "logs", "benchmarks"):
+        raise ConfigError(f"name = {_short(name)}: must be a folder name of 1 to 64 letters, digits, "
+                          "'_', '.', '-' (starting with a letter or digit; not cases, logs or benchmarks)")
 
 
 def _check_names(section, parameters):
