@@ -87,3 +87,43 @@ def test_optimise_asks_for_a_grid_over_h_over_dx():
         load_study({**base, "grid": {"n": [11, 21]}, "optimise": True}, schema=SCHEMA)
     with pytest.raises(ConfigError, match="optimise"):
         load_study({**base, "grid": {"h_over_dx": [1.0, 1.3]}, "optimise": "yes"}, schema=SCHEMA)
+
+
+def test_a_grid_with_extra_cases_keeps_its_axes_and_figures():
+    """The issue's config: params/study.yaml with one extra case appended."""
+    config = yaml.safe_load((ROOT / "params" / "study.yaml").read_text())
+    config["cases"] = [{"n": 161, "h_over_dx": 1.25, "ghost": True}]
+    s = load_study(config, schema=SCHEMA)
+    assert len(s.cases) == 79 and len(s.grid) == 78
+    assert s.grid_axes == ("n", "h_over_dx", "ghost") and "fig3_error_vs_h" in s.figures
+    extra, = (c for c in s.cases if c.name() not in s.grid)
+    assert extra.n == 161
+    # an extra case that is also a grid point adds nothing beside the grid
+    config["cases"] = [{"n": 41, "h_over_dx": 1.28, "ghost": True}]
+    same = load_study(config, schema=SCHEMA)
+    assert len(same.cases) == 78 and same.grid == () and same.grid_axes == same.axes
+
+
+def test_the_table_of_a_grid_with_extra_cases(tmp_path):
+    import pandas as pd
+    import xarray as xr
+
+    from sphstudy import batch
+    from sphstudy.cli import main
+
+    (tmp_path / "c.yaml").write_text(
+        "name: mixed\ngrid: {n: [11], h_over_dx: [1.0, 1.3], ghost: [false, true]}\n"
+        "fixed: {dt: 0.01, t_end: 0.5, times: [0.5]}\nfigures: [fig3_error_vs_h]\n"
+        "cases: [{n: 11, h_over_dx: 1.25, ghost: true, integrator: rk4}]\n")
+    s = load_study(tmp_path / "c.yaml", schema=SCHEMA)
+    cases = tmp_path / "cases"
+    assert batch.run([cases / f"{c.name()}.nc" for c in s.cases]) == 0
+    assert main(["table", str(tmp_path / "c.yaml"), "--cases", str(cases), "-o", str(tmp_path / "errors.nc"),
+                 "--csv", str(tmp_path / "errors.csv")]) == 0
+    with xr.open_dataset(tmp_path / "errors.nc") as table:
+        assert dict(table.centre_error.sizes) == {"n": 1, "h_over_dx": 2, "ghost": 2, "time": 1}
+    rows = pd.read_csv(tmp_path / "errors.csv")
+    assert sorted(rows.case) == sorted(c.name() for c in s.cases)
+    assert main(["figures", str(tmp_path / "errors.nc"), "--cases", str(cases), "-o", str(tmp_path),
+                 "--only", "fig3_error_vs_h"]) == 0
+    assert (tmp_path / "fig3_error_vs_h.png").read_bytes()[:4] == b"\x89PNG"

@@ -223,7 +223,7 @@ def write_output(write, paths):
 def _table(args):
     from .configs import load_study
     from .grid_optimum import optimum_frame
-    from .table import build_table, write_table
+    from .table import build_table, extra_table, write_table
 
     config = load_study(args.config)
     outputs = {"-o": args.output, "--csv": args.csv, "--optimum": args.optimum}
@@ -231,7 +231,9 @@ def _table(args):
         if path is not None:
             check_output(option, path)
     table = build_table(config, args.cases)
-    write_output(lambda: write_table(table, args.output, csv=args.csv, optimum=args.optimum),
+    extra = extra_table(config, args.cases)  # the cases listed beside a grid: in the CSV too
+    write_output(lambda: write_table(table, args.output, csv=args.csv, optimum=args.optimum,
+                                     extra=extra),
                  [path for path in outputs.values() if path is not None])
     print(f"{table.case.size} cases on {dict(table.case.sizes)}, written to {args.output}")
     if args.optimum:

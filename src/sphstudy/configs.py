@@ -185,6 +185,8 @@ class Study:
     notes: dict
     figures: tuple
     optimise: bool = False
+    grid: tuple = ()  # names of the grid's cases, when extra cases are listed beside a grid
+    grid_axes: tuple = ()  # the axes of the grid's cases (the table's dimensions, the figures')
 
     @property
     def times(self):
@@ -244,16 +246,21 @@ def load_study(config, schema=None):
         entries.append((where, {**fixed, **own}, [(where, own), ("fixed", fixed)], note))
     if not entries:
         raise ConfigError("config: no cases (grid and cases are empty or missing)")
-    cases, notes = {}, {}
+    cases, notes, in_grid = {}, {}, {}
     for where, parameters, sections, note in entries:
         case = _build(where, parameters, sections)
         cases.setdefault(case.name(), case)
+        if where == "grid":
+            in_grid.setdefault(case.name(), case)
         if note:
             notes[case.name()] = note
-    axes = list(config.get("grid") or {})
-    axes += [name for name in PARAMETERS
-             if name not in axes and len({getattr(case, name) for case in cases.values()}) > 1]
-    grid_axes = axes if fills_product([[getattr(c, a) for c in cases.values()] for a in axes]) else []
+    axes = _axes(config, cases.values())
+    # A grid with extra cases beside it: the grid's part keeps its dimensions and its figures, the
+    # extra cases are listed beside it (sphstudy.table).
+    part = in_grid if in_grid and len(in_grid) < len(cases) else cases
+    grid_axes = _axes(config, part.values())
+    if not fills_product([[getattr(c, a) for c in part.values()] for a in grid_axes]):
+        grid_axes = []
     if "figures" in config:
         figures = tuple(config["figures"])
         try:
@@ -265,7 +272,16 @@ def load_study(config, schema=None):
     optimise = bool(config.get("optimise", False))
     if optimise and "h_over_dx" not in grid_axes:
         raise ConfigError("optimise: true needs a grid over h_over_dx (the brackets it refines)")
-    return Study(config["name"], tuple(cases.values()), tuple(axes), notes, figures, optimise)
+    return Study(config["name"], tuple(cases.values()), tuple(axes), notes, figures, optimise,
+                 tuple(part) if part is in_grid else (), tuple(grid_axes))
+
+
+def _axes(config, cases):
+    """The grid's parameters, then every other parameter that varies between ``cases``."""
+    cases = list(cases)
+    axes = list(config.get("grid") or {})
+    return axes + [name for name in PARAMETERS
+                   if name not in axes and len({getattr(case, name) for case in cases}) > 1]
 
 
 def fills_product(columns):

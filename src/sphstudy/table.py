@@ -132,8 +132,22 @@ def build_table(study, cases_dir):
         more = ", ..." if len(missing) > MISSING_NAMED else ""
         raise StudyFileError(f"{len(missing)} of {len(paths)} case files missing in {cases_dir}: "
                              f"{', '.join(missing[:MISSING_NAMED])}{more}; run their cases first")
+    grid = set(getattr(study, "grid", ()))
+    if grid:  # a grid with extra cases beside it: the table is the grid's (see extra_table)
+        paths = [path for path in paths if path.stem in grid]
+        return with_optimum(make_table(read_runs(paths), study.grid_axes, study.notes))
     runs = read_runs(paths)
     return with_optimum(make_table(runs, study.axes, study.notes))
+
+
+def extra_table(study, cases_dir):
+    """The extra cases a config lists beside its grid, as a list of cases (one dimension
+    ``case``), or None when the study is all grid or all list."""
+    grid = set(getattr(study, "grid", ()))
+    if not grid:
+        return None
+    paths = [Path(cases_dir) / f"{case.name()}.nc" for case in study.cases if case.name() not in grid]
+    return make_table(read_runs(paths), study.axes, study.notes)
 
 
 def make_table(runs, axes, notes=None):
@@ -248,9 +262,10 @@ def _describe(name):
     return {}
 
 
-def write_table(table, path, csv=None, optimum=None):
+def write_table(table, path, csv=None, optimum=None, extra=None):
     """Write the table to netCDF, and optionally its rows (one per case and its own output times)
-    and its optimum to CSV files: all or none (each to a temporary file, renamed at the end)."""
+    and its optimum to CSV files: all or none (each to a temporary file, renamed at the end). The
+    rows of ``extra`` (extra_table: the cases listed beside a grid) follow the grid's in the CSV."""
     with ExitStack() as stack:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
         sealed = stack.enter_context(atomic_path(path))
@@ -259,6 +274,9 @@ def write_table(table, path, csv=None, optimum=None):
         if csv is not None:
             rows = table.drop_vars([v for v in OPTIMUM_VARIABLES if v in table]).to_dataframe()
             rows = rows[rows.pop(HAS_OUTPUT)].reset_index()
+            if extra is not None:
+                more = extra.to_dataframe()
+                rows = pd.concat([rows, more[more.pop(HAS_OUTPUT)].reset_index()], ignore_index=True)
             rows.to_csv(stack.enter_context(atomic_path(csv)), index=False)
         if optimum is not None:
             optimum_frame(table).to_csv(stack.enter_context(atomic_path(optimum)), index=False)
