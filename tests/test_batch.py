@@ -131,7 +131,8 @@ def test_a_batch_writes_what_lone_runs_give_and_goes_on_after_a_failure(tmp_path
     with open(log, "w") as out:
         failed = batch.run(paths, jobs=1, log=out)
     assert failed == 1
-    lines = log.read_text().splitlines()
+    warmed, *lines = log.read_text().splitlines()
+    assert warmed.startswith("[warm, ") and "1 kind(s) of case" in warmed
     assert len(lines) == 4 and all(case.name() in line for case, line in zip((*good, refused, broken), lines))
     assert "FAILED: MemoryError" in lines[3] and not paths[3].exists()
     for case, path in zip(good, paths):
@@ -212,3 +213,32 @@ def test_an_interrupted_batch_says_which_files_it_wrote(tmp_path, monkeypatch, c
     assert line == (f"sphstudy batch: interrupted; 1 of 3 case files written; not written: "
                     f"{cases_[1].name()}, {cases_[2].name()}"), line
     assert "nothing written" not in line
+
+
+def test_warming_waits_for_another_process_warming(tmp_path):
+    """Batches compile one at a time: warm() holds a lock in numba's cache folder, so a second
+    batch on a cold cache waits for the first and then loads what it compiled."""
+    import fcntl
+    import os
+    import subprocess
+    import sys
+    import time
+
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
+    script = ("from sphstudy import Case, batch; from sphstudy.jit_cache import cache_dir; "
+              "print(cache_dir(), flush=True); input(); "
+              "batch.warm([Case(n=11, t_end=0.5, dt=0.01, times=(0.25,))])")
+    process = subprocess.Popen([sys.executable, "-c", script], env=env, text=True,
+                               stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+    folder = Path(process.stdout.readline().strip())
+    folder.mkdir(parents=True, exist_ok=True)
+    with open(folder / "warm.lock", "a") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)  # another batch compiling
+        process.stdin.write("\n")
+        process.stdin.flush()
+        time.sleep(2.0)
+        assert process.poll() is None  # waiting
+    out, _ = process.communicate(timeout=300)
+    assert process.returncode == 0 and "1 kind(s) of case compiled or loaded" in out
+    waited = float(out.split("waited ")[1].split(" s")[0])
+    assert waited >= 1.5, out

@@ -127,3 +127,11 @@ def test_the_table_of_a_grid_with_extra_cases(tmp_path):
     assert main(["figures", str(tmp_path / "errors.nc"), "--cases", str(cases), "-o", str(tmp_path),
                  "--only", "fig3_error_vs_h"]) == 0
     assert (tmp_path / "fig3_error_vs_h.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_the_config_example_of_docs_study_md_loads():
+    text = (ROOT / "docs" / "study.md").read_text()
+    example = text.split("## Config format", 1)[1].split("```yaml\n", 1)[1].split("```", 1)[0]
+    s = load_study(yaml.safe_load(example), schema=SCHEMA)
+    assert s.grid_axes == ("n", "h_over_dx", "ghost") and len(s.grid) == 78 and len(s.cases) == 79
+    assert set(s.figures) == {"fig3_error_vs_h", "contours", "timing", "speed_vs_error"}

@@ -97,6 +97,49 @@ def _solve_and_write(path, threads):
             f"build {a['build_seconds']:.3f} s, solve {a['solve_seconds']:.3f} s")
 
 
+# Parameters that choose which compiled loops a case runs (numba compiles each once per signature).
+KIND = ("scene", "method", "laplacian", "kernel", "integrator", "ghost")
+
+
+def warm(cases, log=sys.stdout):
+    """Compile (or load from numba's cache) the loops ``cases`` run, once per machine at a time:
+    holding a lock in numba's cache folder, solve a small copy (n = 5 where valid) of one case of
+    each kind (KIND, and whether h varies or particles jitter). Two batches starting together on a
+    cold cache then compile side by side no more: the second waits, and loads what the first
+    compiled. Without a lock (a file system that refuses it) it warms without one."""
+    import fcntl
+
+    from .jit_cache import cache_dir
+    from .solver import solve
+
+    kinds = {}
+    for case in cases:
+        key = (*(getattr(case, name) for name in KIND), case.h_wall_ratio != 1, case.jitter > 0)
+        kinds.setdefault(key, case)
+    start = time.perf_counter()
+    folder = cache_dir()
+    folder.mkdir(parents=True, exist_ok=True)
+    with open(folder / "warm.lock", "a") as lock:
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX)
+        except OSError:
+            pass
+        waited = time.perf_counter() - start
+        for case in kinds.values():
+            for n in (5, 11, case.n):
+                try:
+                    small = case.replace(n=n) if n < case.n else case
+                    break
+                except CaseError:
+                    continue
+            try:
+                solve(small)
+            except Exception:  # noqa: BLE001  (refused, unstable, or a bug the real case reports)
+                pass
+    print(f"[warm, {time.perf_counter() - start:.1f} s] {len(kinds)} kind(s) of case compiled or "
+          f"loaded (waited {waited:.1f} s for the lock)", file=log, flush=True)
+
+
 def run(paths, jobs=1, log=sys.stdout):
     """Solve the cases named by the files ``paths`` and write each to its path, one line per case
     to ``log`` as each ends. The size guard (``allow_large``) is the config's: a study refuses a
@@ -107,6 +150,7 @@ def run(paths, jobs=1, log=sys.stdout):
     paths = [str(path) for path in paths]
     for path in paths:  # every name is checked before any case runs
         case_from_name(Path(path).stem, allow_large=True)
+    warm([case_from_name(Path(path).stem, allow_large=True) for path in paths], log)
     start = time.perf_counter()
     if jobs > 1 and len(paths) > 1:
         from joblib import Parallel, delayed
