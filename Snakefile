@@ -10,7 +10,7 @@ version reruns them.
 `snakemake --report results/report.html` (after a run) gathers the figures and tables with their
 captions (report/) into one document.
 """
-import shlex
+import os
 import sys
 from pathlib import Path
 
@@ -29,14 +29,23 @@ ENVIRONMENT = "envs/sphstudy.yaml"
 
 # How a job runs the package: in its conda environment, that environment's python with this
 # repository's src on the path; otherwise Snakemake's own interpreter, which imports it above.
-# Not a parameter of the jobs: the rules' shell commands name it as {SPHSTUDY}, a global Snakemake
-# formats in at run time, so that the command Snakemake records (its "code") is the same text under
-# any interpreter or checkout path, and a new venv reruns nothing. The package version is a
-# parameter of the batches: a new version reruns them.
+# Not a parameter of the jobs: the shell commands read both from the environment (set here, and
+# again by each cluster job, which re-reads this file), so that the command Snakemake records is the
+# same text under any interpreter or checkout path and a new venv reruns nothing. The package
+# version is a parameter of the batches: a new version reruns them.
 if DeploymentMethod.CONDA in workflow.deployment_settings.deployment_method:
-    SPHSTUDY = f"PYTHONPATH={shlex.quote(str(Path(workflow.basedir, 'src')))} python -m sphstudy"
+    os.environ["SPHSTUDY_PYTHON"] = "python"
+    os.environ["SPHSTUDY_PYTHONPATH"] = str(Path(workflow.basedir, "src"))
 else:
-    SPHSTUDY = f"{shlex.quote(sys.executable)} -m sphstudy"
+    os.environ["SPHSTUDY_PYTHON"] = sys.executable
+    os.environ["SPHSTUDY_PYTHONPATH"] = os.environ.get("PYTHONPATH", "")
+SPHSTUDY = 'PYTHONPATH="$SPHSTUDY_PYTHONPATH" "$SPHSTUDY_PYTHON" -m sphstudy'
+
+
+envvars:
+    "SPHSTUDY_PYTHON",
+    "SPHSTUDY_PYTHONPATH",
+
 
 # Without --configfile the default study is read, and --config KEY=VALUE overrides keys of it.
 DEFAULT_CONFIG = str(Path(workflow.basedir, "params", "study.yaml"))
@@ -116,7 +125,7 @@ for name, cases in BATCHES.items():
             # minutes and MB for a cluster's scheduler, from the cost model with a wide margin
             runtime=max(10, round(3 * sum(map(cost.estimated_seconds, cases)) / 60)),
         shell:
-            "{SPHSTUDY} batch --jobs {threads} {output} > {log} 2>&1"
+            f"{SPHSTUDY} batch --jobs {{threads}} {{output}} > {{log}} 2>&1"
 
 
 # A case file that no batch of this config makes stops the planning with a hint on how to make it,
@@ -163,8 +172,10 @@ rule table:
         ENVIRONMENT
     log:
         f"{LOGS}/table.log",
+    params:
+        cases=lambda wildcards, output: Path(output.table).parent / "cases",  # CASES
     shell:
-        "{SPHSTUDY} table {input.config} --cases {CASES} -o {output.table} --csv {output.csv}"
+        f"{SPHSTUDY} table {{input.config}} --cases {{params.cases}} -o {{output.table}} --csv {{output.csv}}"
         " --optimum {output.optimum} > {log} 2>&1"
 
 
@@ -181,7 +192,7 @@ rule optimise:
         f"{LOGS}/optimise.log",
     threads: 4
     shell:
-        "{SPHSTUDY} optimise {input.table} -o {output} --jobs {threads} > {log} 2>&1"
+        f"{SPHSTUDY} optimise {{input.table}} -o {{output}} --jobs {{threads}} > {{log}} 2>&1"
 
 
 # The figures, drawn in parallel: FIGURE_JOBS jobs, each drawing several figures in one process
@@ -205,9 +216,10 @@ for job, names in figures.jobs(FIGURES, FIGURE_JOBS).items():
         log:
             f"{LOGS}/{job}.log",
         params:
+            cases=lambda wildcards, output: Path(output[0]).parent / "cases",  # CASES
             folder=lambda wildcards, output: Path(output[0]).parent,
             names=" ".join(names),
             refined=lambda wildcards, input: f"--refined {input.refined}" if input.refined else "",
         shell:
-            "{SPHSTUDY} figures {input.table} --cases {CASES} -o {params.folder}"
+            f"{SPHSTUDY} figures {{input.table}} --cases {{params.cases}} -o {{params.folder}}"
             " --only {params.names} {params.refined} > {log} 2>&1"
