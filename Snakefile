@@ -10,7 +10,7 @@ version reruns them.
 `snakemake --report results/report.html` (after a run) gathers the figures and tables with their
 captions (report/) into one document.
 """
-import shlex
+import os
 import sys
 from pathlib import Path
 
@@ -29,26 +29,60 @@ ENVIRONMENT = "envs/sphstudy.yaml"
 
 # How a job runs the package: in its conda environment, that environment's python with this
 # repository's src on the path; otherwise Snakemake's own interpreter, which imports it above.
+# Not a parameter of the jobs: the shell commands read both from the environment (set here, and
+# again by each cluster job, which re-reads this file), so that the command Snakemake records is the
+# same text under any interpreter or checkout path and a new venv reruns nothing. The package
+# version is a parameter of the batches: a new version reruns them.
 if DeploymentMethod.CONDA in workflow.deployment_settings.deployment_method:
-    SPHSTUDY = f"PYTHONPATH={shlex.quote(str(Path(workflow.basedir, 'src')))} python -m sphstudy"
+    os.environ["SPHSTUDY_PYTHON"] = "python"
+    os.environ["SPHSTUDY_PYTHONPATH"] = str(Path(workflow.basedir, "src"))
 else:
-    SPHSTUDY = f"{shlex.quote(sys.executable)} -m sphstudy"
+    os.environ["SPHSTUDY_PYTHON"] = sys.executable
+    os.environ["SPHSTUDY_PYTHONPATH"] = os.environ.get("PYTHONPATH", "")
+SPHSTUDY = 'PYTHONPATH="$SPHSTUDY_PYTHONPATH" "$SPHSTUDY_PYTHON" -m sphstudy'
+
+
+envvars:
+    "SPHSTUDY_PYTHON",
+    "SPHSTUDY_PYTHONPATH",
+
 
 # Without --configfile the default study is read, and --config KEY=VALUE overrides keys of it.
+DEFAULT_CONFIG = str(Path(workflow.basedir, "params", "study.yaml"))
 if not workflow.overwrite_configfiles:
 
-    configfile: str(Path(workflow.basedir, "params", "study.yaml"))
+    configfile: DEFAULT_CONFIG
 
 
 # Execution settings, not part of the study (docs/study.md, "How it runs"): estimated seconds of
 # work per batch, cores per batch job, and how many jobs draw the figures. Fixed numbers, not the
 # cores at hand, so that a cluster job re-reading this file makes the same rules.
 EXECUTION = {"batch_seconds": batch.TARGET_SECONDS, "batch_threads": 1, "figure_jobs": 2}
-BATCH_SECONDS = float(config.get("batch_seconds", EXECUTION["batch_seconds"]))
-BATCH_THREADS = int(config.get("batch_threads", EXECUTION["batch_threads"]))
-FIGURE_JOBS = int(config.get("figure_jobs", EXECUTION["figure_jobs"]))
-STUDY_CONFIG = {k: v for k, v in config.items() if k not in EXECUTION}
+
+
+def execution_setting(settings, key):
+    """The execution setting ``key`` of ``settings``, checked: a number > 0 (batch_seconds) or a
+    whole number >= 1."""
+    value = settings.get(key, EXECUTION[key])
+    whole = key != "batch_seconds"
+    if isinstance(value, bool) or not isinstance(value, int if whole else (int, float)) or not (
+            value >= 1 if whole else 0 < value < float("inf")):
+        raise configs.ConfigError(f"{key} = {value!r}: must be " + (
+            "a whole number >= 1" if whole else "a number of seconds > 0"))
+    return value
+
+
+# One reading of the config: Snakemake has already parsed the files into `config` (YAML 1.1,
+# duplicate keys kept), so the study is built from the files the user named, read again strictly
+# (configs.StrictLoader), with the --config overrides on top (configs.read_configs).
 try:
+    RAW_CONFIG = configs.read_configs(
+        [str(path) for path in workflow.overwrite_configfiles] or [DEFAULT_CONFIG],
+        dict(workflow.config_settings.config))
+    BATCH_SECONDS = float(execution_setting(RAW_CONFIG, "batch_seconds"))
+    BATCH_THREADS = execution_setting(RAW_CONFIG, "batch_threads")
+    FIGURE_JOBS = execution_setting(RAW_CONFIG, "figure_jobs")
+    STUDY_CONFIG = {k: v for k, v in RAW_CONFIG.items() if k not in EXECUTION}
     STUDY = configs.load_study(STUDY_CONFIG, schema=Path(workflow.basedir, "params", "schema.yaml"))
     BATCHES = batch.plan(STUDY.cases, BATCH_SECONDS)
 except (configs.ConfigError, ValueError) as error:
@@ -56,7 +90,12 @@ except (configs.ConfigError, ValueError) as error:
 
 OUT = f"results/{STUDY.name}"
 FIGURES = figures.figure_files(STUDY.figures, STUDY.times)
-CASE_FILES = [f"results/cases/{case.name()}.nc" for case in STUDY.cases]
+# Each study has its own case files, logs and benchmarks: running, forcing or interrupting one
+# config never rewrites or deletes a file another config made (docs/study.md, "What is shared").
+CASES = f"{OUT}/cases"
+LOGS = f"results/logs/{STUDY.name}"
+BENCHMARKS = f"results/benchmarks/{STUDY.name}"
+CASE_FILES = [f"{CASES}/{case.name()}.nc" for case in STUDY.cases]
 
 
 rule all:
@@ -72,37 +111,36 @@ for name, cases in BATCHES.items():
         name:
             name
         output:
-            [f"results/cases/{case.name()}.nc" for case in cases],
+            [f"{CASES}/{case.name()}.nc" for case in cases],
         conda:
             ENVIRONMENT
         log:
-            f"results/logs/batches/{name}.log",
+            f"{LOGS}/batches/{name}.log",
         benchmark:
-            f"results/benchmarks/batches/{name}.tsv"
+            f"{BENCHMARKS}/batches/{name}.tsv"
         params:
-            sphstudy=SPHSTUDY,
             version=sphstudy.__version__,
         threads: BATCH_THREADS
         resources:
             # minutes and MB for a cluster's scheduler, from the cost model with a wide margin
             runtime=max(10, round(3 * sum(map(cost.estimated_seconds, cases)) / 60)),
         shell:
-            "{params.sphstudy} batch --jobs {threads} {output} > {log} 2>&1"
+            f"{SPHSTUDY} batch --jobs {{threads}} {{output}} > {{log}} 2>&1"
 
 
 # A case file that no batch of this config makes stops the planning with a hint on how to make it,
 # in place of Snakemake's bare "no rule to produce".
 rule not_in_study:
     input:
-        lambda wildcards: batch.not_in_study(wildcards.case, STUDY.name),
+        lambda wildcards: batch.not_in_study(wildcards.case, STUDY.name, CASES),
     output:
-        "results/cases/{case}.nc",
+        f"{CASES}/{{case}}.nc",
     wildcard_constraints:
         case=batch.names_other_than(STUDY.cases),
     conda:
         ENVIRONMENT
     log:
-        "results/logs/not_in_study/{case}.log",
+        f"{LOGS}/not_in_study/{{case}}.log",
     shell:
         "exit 1"
 
@@ -113,7 +151,7 @@ rule study_config:
     conda:
         ENVIRONMENT
     log:
-        f"results/logs/{STUDY.name}/config.log",
+        f"{LOGS}/config.log",
     params:
         text=yaml.safe_dump(STUDY_CONFIG, sort_keys=False),  # rewritten when the config changes
     shell:
@@ -133,11 +171,11 @@ rule table:
     conda:
         ENVIRONMENT
     log:
-        f"results/logs/{STUDY.name}/table.log",
+        f"{LOGS}/table.log",
     params:
-        sphstudy=SPHSTUDY,
+        cases=lambda wildcards, output: Path(output.table).parent / "cases",  # CASES
     shell:
-        "{params.sphstudy} table {input.config} --cases results/cases -o {output.table} --csv {output.csv}"
+        f"{SPHSTUDY} table {{input.config}} --cases {{params.cases}} -o {{output.table}} --csv {{output.csv}}"
         " --optimum {output.optimum} > {log} 2>&1"
 
 
@@ -151,12 +189,10 @@ rule optimise:
     conda:
         ENVIRONMENT
     log:
-        f"results/logs/{STUDY.name}/optimise.log",
-    params:
-        sphstudy=SPHSTUDY,
+        f"{LOGS}/optimise.log",
     threads: 4
     shell:
-        "{params.sphstudy} optimise {input.table} -o {output} --jobs {threads} > {log} 2>&1"
+        f"{SPHSTUDY} optimise {{input.table}} -o {{output}} --jobs {{threads}} > {{log}} 2>&1"
 
 
 # The figures, drawn in parallel: FIGURE_JOBS jobs, each drawing several figures in one process
@@ -178,12 +214,12 @@ for job, names in figures.jobs(FIGURES, FIGURE_JOBS).items():
         conda:
             ENVIRONMENT
         log:
-            f"results/logs/{STUDY.name}/{job}.log",
+            f"{LOGS}/{job}.log",
         params:
-            sphstudy=SPHSTUDY,
+            cases=lambda wildcards, output: Path(output[0]).parent / "cases",  # CASES
             folder=lambda wildcards, output: Path(output[0]).parent,
             names=" ".join(names),
             refined=lambda wildcards, input: f"--refined {input.refined}" if input.refined else "",
         shell:
-            "{params.sphstudy} figures {input.table} --cases results/cases -o {params.folder}"
+            f"{SPHSTUDY} figures {{input.table}} --cases {{params.cases}} -o {{params.folder}}"
             " --only {params.names} {params.refined} > {log} 2>&1"

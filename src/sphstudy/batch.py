@@ -62,15 +62,16 @@ def names_other_than(cases, suffix=".nc"):
     return f"(?!(?:{names}){re.escape(suffix)}$)[^/]+" if names else "[^/]+"
 
 
-def not_in_study(stem, study_name):
-    """Raise the error that explains how to make the case file ``stem``.nc, which no batch of the
-    study ``study_name`` makes: add it to a config, or run it alone with the command given."""
+def not_in_study(stem, study_name, folder="results/cases"):
+    """Raise the error that explains how to make the case file ``folder``/``stem``.nc, which no
+    batch of the study ``study_name`` makes: add it to a config, or run it alone with the command
+    given."""
+    path = f"{folder}/{stem}.nc"
     try:
-        command = shlex.join(["sphstudy", "run", *cli_args(case_from_name(stem)),
-                              "-o", f"results/cases/{stem}.nc"])
+        command = shlex.join(["sphstudy", "run", *cli_args(case_from_name(stem)), "-o", path])
     except CaseError as error:
-        raise CaseError(f"results/cases/{stem}.nc: not a case of study {study_name!r}, and {error}") from None
-    raise CaseError(f"results/cases/{stem}.nc: not a case of study {study_name!r}; add it to that "
+        raise CaseError(f"{path}: not a case of study {study_name!r}, and {error}") from None
+    raise CaseError(f"{path}: not a case of study {study_name!r}; add it to that "
                     f"config (or pass another with --configfile), or run it alone: {command}")
 
 
@@ -96,6 +97,49 @@ def _solve_and_write(path, threads):
             f"build {a['build_seconds']:.3f} s, solve {a['solve_seconds']:.3f} s")
 
 
+# Parameters that choose which compiled loops a case runs (numba compiles each once per signature).
+KIND = ("scene", "method", "laplacian", "kernel", "integrator", "ghost")
+
+
+def warm(cases, log=sys.stdout):
+    """Compile (or load from numba's cache) the loops ``cases`` run, once per machine at a time:
+    holding a lock in numba's cache folder, solve a small copy (n = 5 where valid) of one case of
+    each kind (KIND, and whether h varies or particles jitter). Two batches starting together on a
+    cold cache then compile side by side no more: the second waits, and loads what the first
+    compiled. Without a lock (a file system that refuses it) it warms without one."""
+    import fcntl
+
+    from .jit_cache import cache_dir
+    from .solver import solve
+
+    kinds = {}
+    for case in cases:
+        key = (*(getattr(case, name) for name in KIND), case.h_wall_ratio != 1, case.jitter > 0)
+        kinds.setdefault(key, case)
+    start = time.perf_counter()
+    folder = cache_dir()
+    folder.mkdir(parents=True, exist_ok=True)
+    with open(folder / "warm.lock", "a") as lock:
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX)
+        except OSError:
+            pass
+        waited = time.perf_counter() - start
+        for case in kinds.values():
+            for n in (5, 11, case.n):
+                try:
+                    small = case.replace(n=n) if n < case.n else case
+                    break
+                except CaseError:
+                    continue
+            try:
+                solve(small)
+            except Exception:  # noqa: BLE001  (refused, unstable, or a bug the real case reports)
+                pass
+    print(f"[warm, {time.perf_counter() - start:.1f} s] {len(kinds)} kind(s) of case compiled or "
+          f"loaded (waited {waited:.1f} s for the lock)", file=log, flush=True)
+
+
 def run(paths, jobs=1, log=sys.stdout):
     """Solve the cases named by the files ``paths`` and write each to its path, one line per case
     to ``log`` as each ends. The size guard (``allow_large``) is the config's: a study refuses a
@@ -109,6 +153,7 @@ def run(paths, jobs=1, log=sys.stdout):
             raise CaseError(f"{path}: a case file's name is <case name>.nc (netCDF), e.g. "
                             "plate_n41_h1.28_ghost1.nc")
         case_from_name(Path(path).stem, allow_large=True)
+    warm([case_from_name(Path(path).stem, allow_large=True) for path in paths], log)
     start = time.perf_counter()
     if jobs > 1 and len(paths) > 1:
         from joblib import Parallel, delayed
@@ -117,20 +162,36 @@ def run(paths, jobs=1, log=sys.stdout):
         lines = workers(delayed(_guarded)(path, 1) for path in paths)
     else:
         lines = (_guarded(path, jobs) for path in paths)
-    failed = 0
-    for k, (ok, line) in enumerate(lines, start=1):
-        failed += not ok
-        print(f"[{k}/{len(paths)}, {time.perf_counter() - start:.1f} s] {line}", file=log, flush=True)
+    failed, written = 0, set()
+    try:
+        for k, (ok, line, path) in enumerate(lines, start=1):
+            failed += not ok
+            if ok:
+                written.add(path)
+            print(f"[{k}/{len(paths)}, {time.perf_counter() - start:.1f} s] {line}", file=log, flush=True)
+    except BaseException as stop:  # Ctrl-C, SIGTERM: say what is on disk, for the CLI's one line
+        stop.outcome = interrupted_outcome(paths, written)
+        raise
     return failed
 
 
+def interrupted_outcome(paths, written):
+    """The end of the line a batch stopped part way prints: how many of its files were written and
+    the names of those that were not (each file is written whole or not at all)."""
+    missing = [Path(path).stem for path in paths if path not in written]
+    if not missing:
+        return f"all {len(paths)} case files written"
+    return (f"{len(written)} of {len(paths)} case files written; not written: "
+            f"{', '.join(missing)}")
+
+
 def _guarded(path, threads):
-    """(True, line) of ``_solve_and_write``, or (False, the error) for an unexpected failure, so
+    """(True, line, path) of ``_solve_and_write``, or (False, the error, path) for an unexpected failure, so
     that one case's bug or memory error does not stop the rest of its batch."""
     try:
-        return True, _solve_and_write(path, threads)
+        return True, _solve_and_write(path, threads), path
     except Exception as error:  # noqa: BLE001  (reported, counted, and the job then fails)
-        return False, f"{Path(path).stem}: FAILED: {type(error).__name__}: {error}"
+        return False, f"{Path(path).stem}: FAILED: {type(error).__name__}: {error}", path
 
 
 def add_command(sub):
