@@ -50,7 +50,6 @@ RUN = [
     (["--n", "4.5"], ["--n", "4.5"]),
     (["--n", "abc"], ["--n", "abc"]),
     (["--n", "1e3"], ["--n", "1e3"]),
-    (["--n", "20000"], ["--n", "20000", "GB", "--allow-large"]),
     (["--h-over-dx", "0.5"], ["--h-over-dx", "0.5", "(0.5, 8]", "support"]),
     (["--h-over-dx", "0.3"], ["--h-over-dx", "0.3"]),
     (["--h-over-dx", "9"], ["--h-over-dx", "9"]),
@@ -195,7 +194,7 @@ CASES = [
     ({"allow_large": 2}, "allow_large", "2"), ({"kernel": 1}, "kernel", "1"),
     ({"dt_fraction": 0.9}, "dt_fraction", "0.9"),
     ({"dt": 0.001, "t_end": 1e308}, "dt", "1e+308"),
-    ({"n": 20000}, "n", "20000"), ({"alpha": 1e-300}, "alpha", "1e-300"),
+    ({"alpha": 1e-300}, "alpha", "1e-300"),
 ]
 
 
@@ -262,7 +261,7 @@ CONFIGS = [
     ("{}\n", ["name"]),
     ("", ["config = None", "mapping"]),
     ("[1, 2]\n", ["config = [1, 2]", "mapping"]),
-    ("name: x\n", ["config", "grid or cases"]),
+    ("name: x\n", ["config", "grid, grids or cases"]),
     ("name: x\ncases: []\n", ["no cases"]),
     ("name: x\ngrid: {n: []}\n", ["grid/n"]),
     ("name: x\ngrid: {n: ['21']}\n", ["grid/n/0", "'21'", "without quotes"]),

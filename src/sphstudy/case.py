@@ -19,12 +19,11 @@ from .io import TEMP_SUFFIX_BYTES
 from .kernels import KERNELS
 from .laplacians import LAPLACIANS
 from .operator import METHODS
-from .parameters import CaseError, Choice, Flag, Number, Whole, canonical, is_number, parameter, setting
+from .parameters import (CaseError, Choice, Flag, Number, NumberOrRule, Times, Whole, canonical, parameter,
+                         setting)
 from .scenes import SCENE_PARAMETERS, SCENES
-from .timestep import DT_RULES, check_step_multiple, common_divisor
+from .timestep import DT_RULES, check_step_multiple, common_divisor, default_times
 
-# The paper's output times (s); with times=None a case reports those up to t_end, and t_end.
-PAPER_TIMES = (1.0, 4.0, 8.0)
 # The smallest nonzero |temperature| (degree_Celsius), the reciprocal of the largest (1e100): the
 # squares of the errors stay normal floats, where a subnormal Ti (1e-320) loses its digits.
 TINY_TEMPERATURE = 1e-100
@@ -33,73 +32,6 @@ TINY_WHY = ("as |T| <= 1e100 keeps squares finite, |T| >= 1e-100 keeps them norm
 # The longest case name (bytes): a file name holds 255 (Linux's NAME_MAX), less '.nc' and the
 # temporary suffix of an atomic write (io.TEMP_SUFFIX_BYTES), the same on every machine.
 MAX_NAME_BYTES = 255 - len(".nc") - TEMP_SUFFIX_BYTES
-
-@dataclass(frozen=True)
-class NumberOrRule(Number):
-    """A ``Number``, or the name of a rule (``rules``: {name: what it chooses}) that picks the
-    value when the case runs; 'accurate' only for the implicit integrators."""
-
-    rules: dict = None
-    needs: tuple = ("integrator",)
-
-    def check(self, case, declared, value):
-        name = declared.name
-        if isinstance(value, str):
-            if value not in self.rules:
-                raise CaseError(f"<<{name}>> = {value!r}: must be a number > 0 (s) or one of "
-                                f"{', '.join(map(repr, self.rules))}")
-            implicit = implicit_integrators()
-            if value == "accurate" and case.integrator not in implicit:
-                raise CaseError(f"<<{name}>> = 'accurate' with integrator {case.integrator}: only for "
-                                f"the implicit integrators ({', '.join(implicit)}); an explicit step is "
-                                f"bounded by stability, use {setting(name, 'auto')}")
-            return value
-        return super().check(case, declared, value)
-
-    def allowed(self):
-        return f"{super().allowed()}, or " + ", ".join(self.rules)
-
-    def parse(self, text):
-        try:
-            return text if text in self.rules else float(text)
-        except ValueError:
-            raise ValueError(f"{text!r}: must be a number or one of {', '.join(self.rules)}") from None
-
-
-@dataclass(frozen=True)
-class Times:
-    """Output times in (0, t_end] (t_end is always one); None: the paper's times up to t_end."""
-
-    needs = ("t_end", "scene", "alpha", *SCENE_PARAMETERS)
-
-    def check(self, case, declared, value):
-        name = declared.name
-        if value is None:
-            times = list(default_times(case.t_end))
-        else:
-            given = list(np.atleast_1d(np.asarray(value, dtype=object)).ravel())
-            if not given:
-                raise CaseError(f"<<{name}>> = {value!r}: no output times; give at least one in "
-                                f"(0, t_end] or leave {name} out (the paper's times up to t_end)")
-            if not all(is_number(t) for t in given):
-                raise CaseError(f"<<{name}>> = {value!r}: must be a list of numbers (s), not text "
-                                "or true/false")
-            times = [float(t) for t in given]
-        for t in times:
-            if not (math.isfinite(t) and 0.0 < t <= case.t_end):
-                raise CaseError(f"<<{name}>>: {t!r} s is outside (0, t_end = {case.t_end!r} s]")
-        shortest = SCENES[case.scene].shortest_time(case)
-        if min(times) < shortest:
-            raise CaseError(f"<<{'t_end' if min(times) == case.t_end else name}>>: {min(times)!r} s is "
-                            "shorter than the exact solution's series can be summed for with the size "
-                            f"and alpha of this case (t >= {shortest:.3g} s)")
-        return tuple(sorted(set(times) | {case.t_end}))
-
-    def allowed(self):
-        return "in (0, t_end]"
-
-    parse = staticmethod(Number.parse)
-
 
 @dataclass(frozen=True)
 class Case:
@@ -140,8 +72,8 @@ class Case:
         0.001, "s", "time step, or a rule: " + "; ".join(f"{k}: {v}" for k, v in DT_RULES.items()),
         NumberOrRule(0.0, rules=DT_RULES))
     t_end: float = parameter(8.0, "s", "end time", Number(0.0))
-    times: tuple[float, ...] | None = parameter(None, "s", "output times (t_end is always one)", Times(),
-                                                default_text="1 4 8 up to t_end")
+    times: tuple[float, ...] | None = parameter(None, "s", "output times (t_end is always one)",
+                                                Times(default_times), default_text="1 4 8 up to t_end")
     # Lengths 10 nm to 10 km and diffusivities 1e-8 to 1e8 cm2 s-1 (gases, liquids and solids lie
     # within 1e-4 .. 10): inside them dx^2, alpha / dx^2 and the kernel's 1 / h^3 stay far from
     # floating-point underflow and overflow at any n memory allows.
@@ -210,6 +142,8 @@ class Case:
             object.__setattr__(self, name, declared.check.check(self, declared, getattr(self, name)))
         SCENES[self.scene].check(self)
         self._check_unused_parameters()
+        self._check_dt_rule()
+        self._check_times_summable()
         self._check_wall_smoothing()
         self._check_something_conducts()
         self._check_consistent_reach()
@@ -218,6 +152,22 @@ class Case:
             for t in self.times:
                 check_step_multiple("t_end" if t == self.t_end else "times", t, self.dt)
         self._check_name_length()
+
+    def _check_dt_rule(self):
+        """dt = accurate searches the implicit integrators' steps; an explicit one's is stability's."""
+        implicit = implicit_integrators()
+        if self.dt == "accurate" and self.integrator not in implicit:
+            raise CaseError(f"<<dt>> = 'accurate' with integrator {self.integrator}: only for the "
+                            f"implicit integrators ({', '.join(implicit)}); an explicit step is bounded "
+                            f"by stability, use {setting('dt', 'auto')}")
+
+    def _check_times_summable(self):
+        """The scene's exact solution must be summable at the first output time."""
+        shortest = SCENES[self.scene].shortest_time(self)
+        if self.times[0] < shortest:
+            raise CaseError(f"<<{'t_end' if self.times[0] == self.t_end else 'times'}>>: {self.times[0]!r} s "
+                            "is shorter than the exact solution's series can be summed for with the size "
+                            f"and alpha of this case (t >= {shortest:.3g} s)")
 
     def _check_wall_smoothing(self):
         """The walls' smoothing length, like the interior's, must let the kernel reach a neighbour."""
@@ -397,6 +347,3 @@ def condition(name):
     return PARAMETERS[name].used_only_if[1] if PARAMETERS[name].used_only_if else ""
 
 
-def default_times(t_end):
-    """Output times when none are given: the paper's 1, 4, 8 s before t_end, and t_end."""
-    return tuple(t for t in PAPER_TIMES if t < t_end) + (float(t_end),)

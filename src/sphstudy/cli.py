@@ -15,8 +15,8 @@ import sys
 from pathlib import Path
 
 from . import batch, refine_optimum
-from .case import PARAMETERS, Case, Times
-from .parameters import CaseError, Choice, Flag, cli_option
+from .case import PARAMETERS, Case
+from .parameters import CaseError, Choice, Flag, Times, cli_option
 from .figures import FIGURES, PAPER_FIGURES
 from .io import (NAME_MAX, TEMP_MARK, BadOutput, CorruptFile, Terminated, catch_termination,  # noqa: F401
                  check_folder, check_output)
@@ -163,7 +163,9 @@ def _run(args):
 
 
 def _cli_words(text):
-    """A solver message with the option of allow_unstable in place of the parameter's name."""
+    """A solver message with the options of allow_unstable and allow_large in place of the
+    parameters' names (and their settings)."""
+    text = re.sub(r"\ballow_large: true\b", cli_option("allow_large"), text)
     return re.sub(r"\ballow_unstable\b", cli_option("allow_unstable"), text)
 
 

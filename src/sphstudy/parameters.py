@@ -206,6 +206,62 @@ class Number:
 
 
 @dataclass(frozen=True)
+class NumberOrRule(Number):
+    """A ``Number``, or the name of a rule (``rules``: {name: what it chooses}) that picks the
+    value when the case runs."""
+
+    rules: dict = None
+
+    def check(self, case, declared, value):
+        if isinstance(value, str):
+            if value not in self.rules:
+                raise CaseError(f"<<{declared.name}>> = {value!r}: must be a number > 0 (s) or one of "
+                                f"{', '.join(map(repr, self.rules))}")
+            return value
+        return super().check(case, declared, value)
+
+    def allowed(self):
+        return f"{super().allowed()}, or " + ", ".join(self.rules)
+
+    def parse(self, text):
+        try:
+            return text if text in self.rules else float(text)
+        except ValueError:
+            raise ValueError(f"{text!r}: must be a number or one of {', '.join(self.rules)}") from None
+
+
+@dataclass(frozen=True)
+class Times:
+    """Output times in (0, t_end] (t_end is always one); None: ``default(t_end)``."""
+
+    default: object
+    needs = ("t_end",)
+
+    def check(self, case, declared, value):
+        name = declared.name
+        if value is None:
+            times = list(self.default(case.t_end))
+        else:
+            given = list(np.atleast_1d(np.asarray(value, dtype=object)).ravel())
+            if not given:
+                raise CaseError(f"<<{name}>> = {value!r}: no output times; give at least one in "
+                                f"(0, t_end] or leave {name} out (the paper's times up to t_end)")
+            if not all(is_number(t) for t in given):
+                raise CaseError(f"<<{name}>> = {value!r}: must be a list of numbers (s), not text "
+                                "or true/false")
+            times = [float(t) for t in given]
+        for t in times:
+            if not (math.isfinite(t) and 0.0 < t <= case.t_end):
+                raise CaseError(f"<<{name}>>: {t!r} s is outside (0, t_end = {case.t_end!r} s]")
+        return tuple(sorted(set(times) | {case.t_end}))
+
+    def allowed(self):
+        return "in (0, t_end]"
+
+    parse = staticmethod(Number.parse)
+
+
+@dataclass(frozen=True)
 class Parameter:
     """One Case parameter: its unit ('' for names, flags and counts, '1' for ratios), help text,
     check, a condition without which it changes nothing (``used_only_if``: (test of the case,

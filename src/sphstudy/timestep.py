@@ -10,6 +10,8 @@ from fractions import Fraction
 
 from .parameters import CaseError
 
+# The paper's output times (s); with times=None a case reports those up to t_end, and t_end.
+PAPER_TIMES = (1.0, 4.0, 8.0)
 # dt given as a rule, resolved when the case runs (docs/stability.md, docs/speed.md).
 DT_RULES = {
     "auto": "dt_fraction of the exact stability limit",
@@ -21,6 +23,11 @@ DT_RULES = {
 MAX_STRAIN_PER_STEP = 0.05
 # Output times and t_end must be whole multiples of dt within this fraction of dt.
 STEP_TOLERANCE = 1e-9
+
+
+def default_times(t_end):
+    """Output times when none are given: the paper's 1, 4, 8 s before t_end, and t_end."""
+    return tuple(t for t in PAPER_TIMES if t < t_end) + (float(t_end),)
 
 
 def common_divisor(times):
