@@ -6,6 +6,7 @@ from sphstudy import Case, CaseError, solve
 from sphstudy.accurate_step import candidates, semi_discrete
 from sphstudy.cli import case_from_args, parser
 from sphstudy.integrators import integrate
+from sphstudy.names import cli_args
 from sphstudy.solver import RunFailure, build
 from sphstudy.scenes import SCENES
 
@@ -80,7 +81,7 @@ def test_accurate_is_only_for_implicit_integrators():
 
 def test_accurate_round_trips_through_the_command_line():
     case = Case(integrator="backward_euler", dt="accurate")
-    assert case_from_args(parser().parse_args(["run", *case.cli_args()])) == case
+    assert case_from_args(parser().parse_args(["run", *cli_args(case)])) == case
     assert case.name().endswith("_integrator-backward_euler_dt-accurate")
 
 

@@ -6,7 +6,7 @@ import pytest
 import xarray as xr
 import yaml
 
-from sphstudy import load_runs, load_table, write_case
+from sphstudy import CaseError, load_runs, load_table, write_case
 from sphstudy.configs import ConfigError, load_study
 from sphstudy.figures import FIGURES, figure_files
 from sphstudy.grid_optimum import optimum_frame, with_optimum
@@ -44,7 +44,7 @@ def test_list_table_figures(runs_folder, tmp_path):
     assert [p.name for p in written] == ["speed_vs_error.csv", "speed_vs_error.png", "stability_map.png",
                                          "error_vs_time.png"]
     assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in written if p.suffix == ".png")
-    with pytest.raises(ConfigError, match="fig3_error_vs_h needs a grid over h_over_dx"):
+    with pytest.raises(CaseError, match="fig3_error_vs_h needs a grid over h_over_dx"):
         plots.make_figures(table, ["fig3_error_vs_h"], None, tmp_path)
 
 

@@ -6,7 +6,7 @@ from sphstudy.kernels import KERNELS
 from sphstudy.neighbours import pairs_within
 from sphstudy.operator import assemble, assemble_full
 from sphstudy.particles import dirichlet, wall_images, lattice, no_ghosts
-from sphstudy import spmv
+from sphstudy import cost, spmv
 from sphstudy.lattice_factor import lattice_factor
 
 KERNEL = KERNELS["cubic_spline"]
@@ -142,4 +142,4 @@ def test_each_method_record_builds_its_operator_and_estimates_its_neighbours(met
     case = Case(method=method, n=21, **settings)
     lat, op, ghosts = METHODS[method].build(case)
     assert isinstance(op, Operator) and op.A.shape == (lat.interior.size,) * 2
-    assert op.neighbours.mean() == pytest.approx(case.neighbours_estimate, rel=0.1)
+    assert op.neighbours.mean() == pytest.approx(cost.neighbours_estimate(case), rel=0.1)

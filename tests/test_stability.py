@@ -4,6 +4,7 @@ import sys
 
 import numpy as np
 import pytest
+
 import scipy.sparse as sp
 import xarray as xr
 from hypothesis import given, settings, strategies as st
@@ -12,6 +13,7 @@ from sphstudy import Case, CaseError, run_case, stability
 from sphstudy.cli import FAILED, case_from_args, parser
 from sphstudy.integrators import INTEGRATORS, integrate
 from sphstudy.kernels import KERNELS
+from sphstudy.names import cli_args
 from sphstudy.operator import Operator
 from sphstudy.particles import lattice
 from sphstudy.solver import RunFailure, build
@@ -84,7 +86,7 @@ def test_bad_n_and_h_are_named(n, h):
        dt=st.sampled_from([0.001, 0.002, 0.0005, 0.01, "auto"]), jitter=st.floats(0, 0.49))
 def test_valid_cases_round_trip_through_the_cli(n, h, ghost, dt, jitter):
     case = Case(n=n, h_over_dx=h, ghost=ghost, dt=dt, jitter=jitter)
-    assert case_from_args(parser().parse_args(["run", *case.cli_args()])) == case
+    assert case_from_args(parser().parse_args(["run", *cli_args(case)])) == case
     assert case.replace(h_over_dx=np.nextafter(h, 0.0)).name() != case.name()
 
 
@@ -114,7 +116,7 @@ def test_unstable_run_is_stopped_and_recorded(tmp_path):
     assert attrs["failed_time"] == pytest.approx(attrs["failed_step"] * attrs["dt_used"])
     assert attrs["dt_used"] > limit and attrs["allow_unstable"] == 1
     out = tmp_path / "case.nc"
-    command = [sys.executable, "-m", "sphstudy", "run", *case.cli_args(), "-o", str(out)]
+    command = [sys.executable, "-m", "sphstudy", "run", *cli_args(case), "-o", str(out)]
     assert subprocess.run(command, capture_output=True).returncode == FAILED and not out.exists()
     assert subprocess.run(command + ["--record-failure"], capture_output=True).returncode == 0
     with xr.open_dataset(out) as ds:

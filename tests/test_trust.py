@@ -36,6 +36,12 @@ def _one_line(text, *words):
 TINY = dict(n=11, t_end=1.0, dt=0.01, times=(0.5,))
 
 
+def valid(scene):
+    """What a scene's cases need beyond the defaults: the moving scene a spot that stays away from
+    its plates (a small alpha) and a Runge-Kutta integrator."""
+    return {"alpha": 1e-3, "integrator": "rk4"} if SCENES[scene].moving else {}
+
+
 # -- 1. every file holds the case its name says ---------------------------------------------------
 
 def test_a_plate_written_under_a_disks_name_is_refused_by_the_table(tmp_path):
@@ -199,10 +205,10 @@ def test_a_file_sealed_over_its_fields_only_needs_a_rerun(tmp_path):
 @pytest.mark.parametrize("scene", sorted(SCENES))
 def test_ti_equal_to_the_wall_temperature_is_not_a_case(scene):
     wall = next(name for name in ("Tb", "T_inf") if name in SCENES[scene].uses)
-    fine = Case(scene=scene, **{wall: 25.0})
+    fine = Case(scene=scene, **{wall: 25.0}, **valid(scene), t_end=1.0)
     assert SCENES[scene].held_temperature(fine) == 25.0  # the parameter is the scene's wall
     with pytest.raises(CaseError) as caught:
-        Case(scene=scene, Ti=25.0, **{wall: 25.0})
+        Case(scene=scene, Ti=25.0, **{wall: 25.0}, **valid(scene), t_end=1.0)
     _one_line(str(caught.value), "Ti", wall)
 
 
@@ -350,7 +356,7 @@ def test_version(capsys):
 
 @pytest.mark.parametrize("scene", sorted(SCENES))
 def test_info_shows_flags_as_words_and_only_the_parameters_the_case_uses(tmp_path, capsys, scene):
-    case = Case(scene=scene, **TINY)
+    case = Case(scene=scene, **TINY, **valid(scene))
     path = _record(case, tmp_path / f"{case.name()}.nc")
     assert main(["info", str(path)]) == 0
     out = capsys.readouterr().out

@@ -86,7 +86,7 @@ MAX_CASES = 20000
 # The most values (YAML nodes, aliases followed) a config may hold.
 MAX_VALUES = 100000
 # Top-level keys of a config; Snakemake's execution settings (Snakefile) are read there, not here.
-KEYS = ("name", "grid", "fixed", "cases", "figures", "optimise")
+KEYS = ("name", "grid", "grids", "fixed", "cases", "figures", "optimise")
 
 
 def read_config(path):

@@ -5,6 +5,7 @@ timing and speed figures are computed here too.
 """
 import itertools
 import math
+import textwrap
 from pathlib import Path
 
 import matplotlib
@@ -145,9 +146,11 @@ def fig3_error_vs_h(table, paths, refined=None):
         handles.append(plt.Line2D([], [], ls="none", marker="o", ms=3, color="0.3"))
         labels.append(f"zero crossing (root finding on real runs, to {crossings_found.xtol.max():g} in h/dx)")
     fig.legend(handles, labels, loc="outside lower center", ncols=3, fontsize=8)
-    fixed = [f"{name} = {table.attrs[name]}" for name in ("scene", "kernel", "laplacian", "integrator", "dt")
-             if name in table.attrs]
-    fig.suptitle(f"Centre error against smoothing length ({', '.join(fixed)})", fontsize=10)
+    units = {"dt": " s"}
+    fixed = [f"{name} = {table.attrs[name]}{units.get(name, '')}"
+             for name in ("scene", "kernel", "laplacian", "integrator", "dt") if name in table.attrs]
+    fig.suptitle("\n".join(textwrap.wrap(f"Centre error against smoothing length ({', '.join(fixed)})", 90)),
+                 fontsize=10)
     _save(fig, paths[0])
 
 
