@@ -7,7 +7,7 @@ import xarray as xr
 import yaml
 
 from sphstudy import CaseError, load_runs, load_table, write_case
-from sphstudy.configs import ConfigError, load_study
+from sphstudy.configs import load_study
 from sphstudy.figures import FIGURES, figure_files
 from sphstudy.grid_optimum import optimum_frame, with_optimum
 from sphstudy.plots import MEASURED, speed_frame, timing_frame
