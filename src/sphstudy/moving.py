@@ -39,6 +39,7 @@ import numpy as np
 from numba import njit
 
 from . import jit_cache  # noqa: F401  (first: sets numba's cache folder before any @njit)
+from .neighbours import bin_points
 
 KERNEL_FLAGS = {"cubic_spline": 0, "wendland_c2": 1, "quintic_spline": 2}
 SUPPORT_FACTORS = np.array([2.0, 2.0, 3.0])  # support radius / h, indexed by flag
@@ -184,20 +185,7 @@ def _cell_pairs(x, y, Lx, radius, ymax, needed, work):
     wx = Lx / ncx
     y0 = y.min()
     ncy = max(1, int(math.ceil((y.max() - y0) / radius)))
-    cell_of = np.empty(n, np.int64)
-    start = np.zeros(ncx * ncy + 1, np.int64)
-    for p in range(n):
-        cx = min(int(x[p] / wx), ncx - 1)
-        cy = min(int((y[p] - y0) / radius), ncy - 1)
-        cell_of[p] = cy * ncx + cx
-        start[cell_of[p] + 1] += 1
-    for c in range(ncx * ncy):
-        start[c + 1] += start[c]
-    fill = start[:-1].copy()
-    order = np.empty(n, np.int64)
-    for p in range(n):
-        order[fill[cell_of[p]]] = p
-        fill[cell_of[p]] += 1
+    order, start = bin_points(x, y, 0.0, y0, wx, radius, ncx, ncy)
     xs = np.empty(n)  # positions in cell order: the inner loop reads them contiguously
     ys = np.empty(n)
     keep = np.empty(n, np.int64)

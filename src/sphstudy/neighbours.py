@@ -9,15 +9,15 @@ from . import jit_cache  # noqa: F401  (first: sets numba's cache folder before 
 
 
 @njit(cache=True)
-def _bin(px, py, x0, y0, cell, ncx, ncy):
-    """Counting sort of points into square cells: (order, start) with cell c holding
-    order[start[c]:start[c + 1]]."""
+def bin_points(px, py, x0, y0, cell_x, cell_y, ncx, ncy):
+    """Counting sort of points into ncx x ncy cells of cell_x by cell_y from (x0, y0): (order,
+    start) with cell c = cy ncx + cx holding order[start[c]:start[c + 1]]."""
     n = px.size
     cell_of = np.empty(n, np.int64)
     start = np.zeros(ncx * ncy + 1, np.int64)
     for p in range(n):
-        cx = min(int((px[p] - x0) / cell), ncx - 1)
-        cy = min(int((py[p] - y0) / cell), ncy - 1)
+        cx = min(int((px[p] - x0) / cell_x), ncx - 1)
+        cy = min(int((py[p] - y0) / cell_y), ncy - 1)
         cell_of[p] = cy * ncx + cx
         start[cell_of[p] + 1] += 1
     for c in range(ncx * ncy):
@@ -62,7 +62,7 @@ def pairs_within(qx, qy, px, py, reach):
     x0, y0 = px.min(), py.min()
     ncx = max(1, int(np.ceil((px.max() - x0) / reach)))
     ncy = max(1, int(np.ceil((py.max() - y0) / reach)))
-    order, start = _bin(px, py, x0, y0, reach, ncx, ncy)
+    order, start = bin_points(px, py, x0, y0, reach, reach, ncx, ncy)
     unused = np.zeros(0, np.int64)
     total = _search(qx, qy, px, py, reach, x0, y0, ncx, ncy, order, start, True, unused, unused)
     qi = np.empty(total, np.int64)
