@@ -76,8 +76,9 @@ class Plate(Rectangle):
         return plate_temperature(x, y, t, case.L, case.H, case.alpha, case.Ti, case.Tb)
 
     def slowest_rate(self, case):
-        """The continuum's slowest eigenvalue (s^-1): the series' first term, k = 1 along x and y."""
-        return -(_rate(1.0, case.L, case.alpha) + _rate(1.0, case.H, case.alpha))
+        """The continuum's slowest eigenvalue (s^-1): the series' first term, k = 1 along x and y,
+        alpha pi^2 (1 / L^2 + 1 / H^2)."""
+        return -case.alpha * np.pi**2 * (1 / case.L**2 + 1 / case.H**2)
 
     def envelope(self, case, x, y):
         """The continuum's slowest mode at the points."""
