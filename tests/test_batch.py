@@ -172,7 +172,7 @@ def test_not_in_study_names_the_command_that_makes_the_case():
     assert "not a case of study 'study'" in message
     assert message.endswith(f"sphstudy run --n 21 --h-over-dx 1.33 -o results/study/cases/{case.name()}.nc")
     with pytest.raises(CaseError, match="not a case of study 'study', and 'notes' is not a case name"):
-        batch.not_in_study("notes", "study")
+        batch.not_in_study("notes", "study", "results/study/cases")
 
 
 def test_the_wildcard_pattern_excludes_exactly_the_study_cases():

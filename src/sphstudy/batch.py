@@ -62,7 +62,7 @@ def names_other_than(cases, suffix=".nc"):
     return f"(?!(?:{names}){re.escape(suffix)}$)[^/]+" if names else "[^/]+"
 
 
-def not_in_study(stem, study_name, folder="results/cases"):
+def not_in_study(stem, study_name, folder):
     """Raise the error that explains how to make the case file ``folder``/``stem``.nc, which no
     batch of the study ``study_name`` makes: add it to a config, or run it alone with the command
     given."""

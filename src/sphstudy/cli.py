@@ -199,8 +199,9 @@ def _table(args):
     for option, path in outputs.items():
         if path is not None:
             check_output(option, path)
-    table = build_table(config, args.cases)
-    extra = extra_table(config, args.cases)  # the cases listed beside a grid: in the CSV too
+    cases = args.cases if args.cases is not None else Path("results") / config.name / "cases"
+    table = build_table(config, cases)
+    extra = extra_table(config, cases)  # the cases listed beside a grid: in the CSV too
     write_output(lambda: write_table(table, args.output, csv=args.csv, optimum=args.optimum,
                                      extra=extra),
                  [path for path in outputs.values() if path is not None])
@@ -221,8 +222,10 @@ def _figures(args):
             print(f"sphstudy figures: --refined {args.refined}: {problem}", file=sys.stderr)
             return 2
     table = load_table(args.table)
+    folder = Path(args.table) if Path(args.table).is_dir() else Path(args.table).parent
+    cases = args.cases if args.cases is not None else folder / "cases"
     written = []
-    write_output(lambda: written.extend(plots.make_figures(table, names, args.cases, args.output,
+    write_output(lambda: written.extend(plots.make_figures(table, names, cases, args.output,
                                                            args.refined)),
                  [args.output])
     for path in written:
@@ -252,16 +255,16 @@ def _add_study_commands(sub):
     """The study subcommands: table, figures (the Snakefile's jobs besides the batches)."""
     table = sub.add_parser("table", help="gather a study's case files into its table (netCDF, CSV)")
     table.add_argument("config", help="study config (YAML, the format of params/study.yaml)")
-    table.add_argument("--cases", default="results/cases", help="folder of the case files "
-                       "(default: results/cases)")
+    table.add_argument("--cases", help="folder of the case files (default: results/<study>/cases, "
+                       "<study> the config's name)")
     table.add_argument("-o", "--output", required=True, help="netCDF table to write (errors.nc)")
     table.add_argument("--csv", help="also write the table's rows (one per case and time) to this CSV")
     table.add_argument("--optimum", help="also write the located optimum to this CSV")
     table.set_defaults(handler=_table)
     figures = sub.add_parser("figures", help="draw a study's figures from its table")
     figures.add_argument("table", help="the study table (errors.nc) or the folder holding it")
-    figures.add_argument("--cases", default="results/cases", help="folder of the case files "
-                         "(default: results/cases)")
+    figures.add_argument("--cases", help="folder of the case files (default: cases/ beside the table, "
+                         "as results/<study>/ holds them)")
     figures.add_argument("-o", "--output", required=True, help="folder to write the figures to")
     figures.add_argument("--refined", help="the study's refined optimum (h_opt.csv of sphstudy "
                          "optimise), drawn on Fig. 3")
