@@ -10,6 +10,7 @@ exponent in N (least squares of log time on log N); an RK4 run to strain 3 at dt
 prints to docs/measured/moving_step.md under a line with host, date, commit and load.
 """
 import argparse
+import math
 import time
 
 import numpy as np
@@ -35,9 +36,23 @@ def timed(fn, repeats):
 
 
 def setup(n, laplacian="brookshaw", skin=None):
+    """The channel of n rows and its right-hand side by the Verlet list (``moving.MovingHeat``)."""
     sc = channel_particles(H, LX, n, GAMMA, mv.SUPPORT_FACTORS[0] * H_OVER_DX * H / (n - 1))
-    heat = mv.couette_heat(sc, 1.0, 0.0, laplacian, KERNEL, H_OVER_DX, 1.0, skin)
+    held = np.zeros(sc.motion.x0.size)
+    held[sc.bottom] = 1.0
+    heat = mv.MovingHeat(sc.motion, sc.evolving, held, laplacian, KERNEL, H_OVER_DX * sc.dx, sc.volume,
+                         1.0, skin)
     return sc, heat
+
+
+def row_stencil(sc, laplacian="brookshaw"):
+    """The same right-hand side by the weights once per row (``moving.ShearedRowsHeat``, the path
+    the Couette cases take)."""
+    held = np.zeros(sc.motion.x0.size)
+    held[sc.bottom] = 1.0
+    first = int(sc.row[sc.evolving[0]] - sc.row.min())
+    return mv.ShearedRowsHeat(sc.motion, sc.nx, (first, first + sc.n - 3), held, laplacian, KERNEL,
+                              H_OVER_DX * sc.dx, sc.volume, 1.0)
 
 
 def one_rhs(sc, heat, laplacian, t=0.3):
@@ -120,6 +135,27 @@ def main():
         p = heat.verlet.pairs(0.3)[0].size
         print(f"| {laplacian} | {fraction:g} | {p} | {counts[-1]} | {t[0]:.3f} | {t[1]:.3f} "
               f"| {'<= 0.1' if laplacian == 'brookshaw' else ''} |")
+    print("\n## The row stencil (weights once per row; the Couette cases' path), measured beside it\n")
+    print("| n | particles N | Brookshaw RHS CPU ms | / Verlet list's | consistent RHS CPU ms | "
+          "RK4 to strain 3, Brookshaw CPU s | consistent CPU s |")
+    print("|---|---|---|---|---|---|---|")
+    sizes, costs = [], []
+    for n in (81, 161, 321):
+        sc, heat = setup(n)
+        u = np.linspace(0.0, 1.0, sc.evolving.size)
+        out = np.empty(u.size)
+        stencil, consistent = row_stencil(sc), row_stencil(sc, "consistent")
+        verlet = timed(lambda: heat(0.3, u, out), repeats)[1]
+        fast = timed(lambda: stencil(0.3, u, out), repeats)[1]
+        slow = timed(lambda: consistent(0.3, u, out), repeats)[1]
+        runs = [timed(lambda: rk4(f, sc.evolving.size), max(3, repeats // 2))[1] if n == 81 else math.nan
+                for f in (stencil, consistent)]
+        sizes.append(sc.motion.x0.size)
+        costs.append(fast)
+        print(f"| {n} | {sc.motion.x0.size} | {1e3 * fast:.3f} | {fast / verlet:.2f} | {1e3 * slow:.3f} | "
+              f"{runs[0]:.3f} | {runs[1]:.3f} |")
+    exponent = np.polyfit(np.log(sizes), np.log(costs), 1)[0]
+    print(f"\nrow stencil's cost exponent in N (CPU, least squares): {exponent:.2f}")
 
 
 if __name__ == "__main__":

@@ -232,3 +232,24 @@ def test_moving_heat_uses_each_stage_time_and_the_held_temperatures():
         expected, _ = rhs(x, y, T, mv.periodic_pairs(x, y, sc.motion.Lx, SUPPORT), sc)
         np.testing.assert_allclose(out, expected, rtol=0, atol=1e-13 * np.abs(expected).max())
     assert not np.allclose(heat(0.0, u, np.empty(u.size)), heat(0.3, u, np.empty(u.size)))
+
+
+@pytest.mark.parametrize("laplacian", ["brookshaw", "consistent"])
+@pytest.mark.parametrize("kernel", ["cubic_spline", "quintic_spline"])
+def test_the_row_stencil_is_the_neighbour_lists_right_hand_side(laplacian, kernel):
+    """Rows that move rigidly see their neighbours at one set of offsets: the weights once per row
+    (ShearedRowsHeat) give MovingHeat's right-hand side (a Verlet list, weights per pair), at
+    sheared, wrapped and integer strains, held rows at their value."""
+    support = mv.SUPPORT_FACTORS[mv.KERNEL_FLAGS[kernel]] * H_SPH
+    sc = scene(support=support)
+    held = np.zeros(sc.motion.x0.size)
+    held[sc.bottom], held[sc.top] = 1.0, -2.0
+    arguments = dict(laplacian=laplacian, kernel=kernel, h=H_SPH, volume=sc.volume, alpha=ALPHA)
+    general = mv.MovingHeat(sc.motion, sc.evolving, held, **arguments)
+    rows = (int(sc.row[sc.evolving[0]] - sc.row.min()), int(sc.row[sc.evolving[-1]] - sc.row.min()))
+    stencil = mv.ShearedRowsHeat(sc.motion, sc.nx, rows, held, **arguments)
+    u = np.random.default_rng(7).uniform(-1.0, 1.0, sc.evolving.size)
+    for t in (0.0, 0.37 / GAMMA, 1.0 / GAMMA, 2.71 / GAMMA, 13.3 / GAMMA):
+        expected = general(t, u, np.empty(u.size))
+        np.testing.assert_allclose(stencil(t, u, np.empty(u.size)), expected, rtol=0,
+                                   atol=1e-12 * np.abs(expected).max())

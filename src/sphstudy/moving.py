@@ -578,6 +578,92 @@ def consistent_rhs(x, y, T, pi, pj, kernel, h, volume, alpha, Lx, evolving, out)
     return bad
 
 
+@njit(cache=True)
+def sheared_rows_rhs(T, shift, dx, kernel, h, volume, alpha, first, last, consistent, out):
+    """dT/dt of the rows ``first`` .. ``last`` of a lattice whose rows move rigidly (particle i of
+    row r at x = i dx + shift[r], y = r dx, periodic in x with nx = T.shape[1] columns): every
+    particle of a row sees its neighbours at the same offsets, so the pair weights are computed
+    once per row, as ``brookshaw_rhs`` or ``consistent_rhs`` (``consistent``) would for each of its
+    particles, and applied as a stencil along the row. T: (rows, nx), every particle (held ones at
+    their value); out: (last - first + 1, nx). Returns the number of rows whose moment matrix is
+    singular (their out is NaN). Needs nx dx >= 3 x the support, as the cell list does."""
+    rows, nx = T.shape
+    Lx = nx * dx
+    reach = SUPPORT_FACTORS[kernel] * h
+    s2 = reach * reach
+    span = int(reach / dx) + 1
+    inv_h = 1.0 / h
+    norm = kernel_norm(kernel, h)
+    brook = 2.0 * alpha * volume * norm / (h * h)  # K = 2 alpha V W'(r) / r = brook f'(R) / R
+    cap = (2 * span + 1) * (2 * span + 3)
+    row_of = np.empty(cap, np.int64)
+    column = np.empty(cap, np.int64)
+    weight = np.empty(cap)
+    P = np.empty((cap, 5))
+    M = np.zeros((1, 15))
+    L = np.empty((5, 5))
+    scale = np.empty(5)
+    z = np.empty(5)
+    beta = np.empty((1, 5))
+    bad = 0
+    for r in range(first, last + 1):
+        count = 0
+        for other in range(max(0, r - span), min(rows, r + span + 1)):
+            dy = (other - r) * dx
+            d = shift[other] - shift[r]
+            d -= Lx * math.floor(d / Lx + 0.5)  # the relative shift, minimum image
+            for c in range(int(math.ceil((-reach - d) / dx)), int(math.floor((reach - d) / dx)) + 1):
+                ddx = c * dx + d
+                rr = ddx * ddx + dy * dy
+                if 0.0 < rr < s2:
+                    R = math.sqrt(rr) * inv_h
+                    row_of[count] = other
+                    column[count] = c
+                    if consistent:
+                        a = ddx * inv_h
+                        b = dy * inv_h
+                        weight[count] = volume * norm * _shape(kernel, R)
+                        P[count, 0], P[count, 1] = a, b
+                        P[count, 2], P[count, 3], P[count, 4] = 0.5 * a * a, a * b, 0.5 * b * b
+                    else:
+                        weight[count] = brook * _slope(kernel, R) / R
+                    count += 1
+        if consistent:  # the row's moment matrix, then K = -alpha a (the pair form above)
+            M[0, :] = 0.0
+            for k in range(count):
+                e = 0
+                for p in range(5):
+                    for q in range(p, 5):
+                        M[0, e] += weight[k] * P[k, p] * P[k, q]
+                        e += 1
+            if not _moment_solve(M, 0, L, scale, z, beta):
+                bad += 1
+                out[r - first, :] = np.nan
+                continue
+            for k in range(count):
+                dot = 0.0
+                for p in range(5):
+                    dot += beta[0, p] * P[k, p]
+                weight[k] = -alpha * weight[k] * dot * inv_h * inv_h
+        # sum_k w_k (T_i - T_k) = (sum_k w_k) T_i - sum_k w_k T_k, one stencil entry along the
+        # whole row at a time, its wrap split off (no modulo in the loop).
+        row = out[r - first]
+        total = 0.0
+        for k in range(count):
+            total += weight[k]
+        for i in range(nx):
+            row[i] = total * T[r, i]
+        for k in range(count):
+            w = weight[k]
+            source = T[row_of[k]]
+            base = column[k] % nx
+            for i in range(nx - base):
+                row[i] -= w * source[i + base]
+            for i in range(nx - base, nx):
+                row[i] -= w * source[i + base - nx]
+    return bad
+
+
 RHS = {"brookshaw": brookshaw_rhs, "consistent": consistent_rhs}
 
 
@@ -625,4 +711,33 @@ class MovingHeat:
                         self.motion.Lx, self.evolving, out)
         if self.laplacian == "consistent" and bad:
             raise SingularMoments(f"{bad} evolving particles have a singular moment matrix at t = {t}")
+        return out
+
+
+class ShearedRowsHeat:
+    """dT/dt of the evolving particles at time t, as ``MovingHeat``'s, for particles on lattice
+    rows that move rigidly (a shear flow's: ``ShearMotion`` with one velocity per row, particles
+    numbered row by row, ``nx`` to a row): ``sheared_rows_rhs``, the weights once per row, no
+    neighbour list. The evolving particles must be whole rows, ``rows`` (first, last)."""
+
+    def __init__(self, motion, nx, rows, held_temperature, laplacian="brookshaw", kernel="cubic_spline",
+                 h=1.0, volume=1.0, alpha=1.0):
+        self.T = np.array(held_temperature, dtype=float).reshape(-1, nx)
+        self.u = np.ascontiguousarray(motion.u[::nx], float)
+        self.dx = float(motion.Lx / nx)
+        self.first, self.last = rows
+        self.laplacian = laplacian
+        self.flag = KERNEL_FLAGS[kernel]
+        self.h, self.volume, self.alpha = float(h), float(volume), float(alpha)
+        self.out = np.empty((self.last - self.first + 1, nx))
+        if motion.Lx < 3.0 * SUPPORT_FACTORS[self.flag] * self.h:
+            raise ValueError(f"Lx = {motion.Lx} < 3 x the support {SUPPORT_FACTORS[self.flag] * self.h}")
+
+    def __call__(self, t, u, out):
+        self.T[self.first:self.last + 1] = u.reshape(self.out.shape)
+        bad = sheared_rows_rhs(self.T, self.u * t, self.dx, self.flag, self.h, self.volume, self.alpha,
+                               self.first, self.last, self.laplacian == "consistent", self.out)
+        if bad:
+            raise SingularMoments(f"{bad} evolving rows have a singular moment matrix at t = {t}")
+        out[:] = self.out.ravel()
         return out

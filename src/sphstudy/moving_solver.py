@@ -122,15 +122,18 @@ def _dt_limits(limits):
 
 
 class Lagrangian:
-    """Lagrangian SPH: the scene's particles move with the flow; f is ``moving.MovingHeat``."""
+    """Lagrangian SPH: the scene's particles move with the flow; f is ``moving.ShearedRowsHeat``."""
 
     def __init__(self, case, scene):
         support = KERNELS[case.kernel].support(case.h)
         self.particles = scene.particles(case, support if case.ghost else 0.0)
         p = self.particles
         held = np.full(p.motion.x0.size, float(scene.held_temperature(case)))
-        self.heat = moving.MovingHeat(p.motion, p.evolving, held, case.laplacian, case.kernel, case.h,
-                                      p.volume, case.alpha)
+        # The channel's rows move rigidly: the weights once per row (tested equal to the Verlet
+        # list's right-hand side, moving.MovingHeat, which moving particles off such rows need).
+        first = int(p.row[p.evolving[0]] - p.row.min())
+        self.heat = moving.ShearedRowsHeat(p.motion, p.nx, (first, first + case.n - 3), held, case.laplacian,
+                                           case.kernel, case.h, p.volume, case.alpha)
         x, y = p.motion.positions(0.0)
         self.u0 = scene.initial(case, x[p.evolving], y[p.evolving])
         self.f = self.heat
@@ -143,7 +146,9 @@ class Lagrangian:
                             case.integrator, rate > 0)
         self.limits = _dt_limits({"frozen_operator": unit * case.dx**2 / case.alpha})
         self.accuracy = {"dt_strain_per_step": MAX_STRAIN_PER_STEP / rate} if rate else {}
-        within = moving.periodic_pairs(x, y, p.motion.Lx, support * (1.0 - 1e-12), self.heat.verlet.needed)
+        needed = np.zeros(x.size, bool)
+        needed[p.evolving] = True
+        within = moving.periodic_pairs(x, y, p.motion.Lx, support * (1.0 - 1e-12), needed)
         counts = np.bincount(np.concatenate(within), minlength=x.size)[p.evolving]
         self.attrs = {"n_particles": p.motion.x0.size, "n_interior": p.evolving.size,
                       "n_ghosts": p.motion.x0.size - p.evolving.size - 2 * p.nx,
@@ -156,7 +161,7 @@ class Lagrangian:
         return x[self.particles.evolving], y[self.particles.evolving]
 
     def counters(self):
-        return {"neighbour_rebuilds": self.heat.verlet.rebuilds}
+        return {}
 
 
 @functools.lru_cache(maxsize=None)
