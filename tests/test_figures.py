@@ -1,6 +1,7 @@
 """The figure registry (sphstudy.figures) and the figures' data and drawing (sphstudy.plots)."""
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 import xarray as xr
@@ -150,3 +151,44 @@ def test_each_scene_runs_through_the_table_and_figures(tmp_path, scene, ghosts):
     with xr.open_dataset(tmp_path / "cases" / f"{config.cases[0].name()}.nc") as ds:
         empty = ds.T.isnull().isel(time=0).values
     assert empty.any() == (scene == "disk") and not empty[5, 5]
+
+
+def _scan(errors, ghosts=(False, True), scene="plate", n=11):
+    """A table of one scan over h/dx (``errors``: {h/dx: centre error, or a list per ghost}), one
+    output time, every case completed, its optimum added: the figures' data without running any."""
+    from sphstudy.case import Case
+
+    h = sorted(errors)
+    values = [[list(np.atleast_1d(errors[x]))[k] for k, _ in enumerate(ghosts)] for x in h]
+    shape = (len(h), len(ghosts))
+    table = xr.Dataset(
+        {"centre_error": (("h_over_dx", "ghost", "time"), np.array(values, float)[..., None]),
+         "max_abs_error": (("h_over_dx", "ghost", "time"), np.abs(np.array(values, float))[..., None] + 0.1),
+         "solve_seconds": (("h_over_dx", "ghost"), np.ones(shape)),
+         "build_seconds": (("h_over_dx", "ghost"), np.full(shape, 0.1)),
+         "case": (("h_over_dx", "ghost"), [[Case(scene=scene, n=n, h_over_dx=x, ghost=g).name()
+                                            for g in ghosts] for x in h]),
+         "status": (("h_over_dx", "ghost"), np.full(shape, "completed"))},
+        coords={"h_over_dx": h, "ghost": list(ghosts), "time": [1.0]},
+        attrs={"scene": scene, "kernel": "cubic_spline", "n": n})
+    return with_optimum(table)
+
+
+def _drawn(monkeypatch, function, *args, **kwargs):
+    """The matplotlib Figures ``function`` of sphstudy.plots builds, drawn but not saved."""
+    from sphstudy import plots
+
+    figures = []
+    monkeypatch.setattr(plots, "_save", lambda fig, path: (fig.canvas.draw(), figures.append(fig)))
+    getattr(plots, function)(*args, **kwargs)
+    return figures
+
+
+def test_lattice_factor_twin_axes_share_their_zero(monkeypatch, tmp_path):
+    """The right axis (S - 1, symlog) maps 0 to the display height of the left axis' drawn zero line."""
+    errors = {0.8: -8.0, 1.0: 0.6, 1.2: -0.5, 1.4: 0.8, 1.6: -0.4, 2.0: -0.1}
+    (fig,) = _drawn(monkeypatch, "lattice_factor", _scan(errors, ghosts=(True,)), [tmp_path / "l.png"])
+    left, right = fig.axes
+    zeros = [axis.transData.transform((1.0, 0.0))[1] for axis in (left, right)]
+    assert zeros[0] == pytest.approx(zeros[1], abs=0.5)
+    assert right.get_ylim()[0] < 0.0 < right.get_ylim()[1]

@@ -187,6 +187,7 @@ def lattice_factor(table, paths):
     low, high = ax.get_ylim()
     ticks = [v for v in SYMLOG_TICKS if low <= v <= high]
     ax.set_yticks(ticks, [f"{v:g}" for v in ticks])
+    ax.set_ylim(low, high)  # fixed: the right axis' zero is aligned to it
     ax.set_xlabel("smoothing length h / dx")
     ax.set_ylabel(f"centre error at t = {t:g} s [% of Ti]\n(linear within +-{SYMLOG_LINEAR:g} %)")
     ax.grid(alpha=0.3)
@@ -194,10 +195,32 @@ def lattice_factor(table, paths):
     second.plot(h, S - 1.0, color="C3", lw=1, alpha=0.7)
     second.set_yscale("symlog", linthresh=1e-3)
     second.set_ylabel("S(h/dx) - 1 (red; dotted lines: S = 1)", color="C3")
+    _align_zeros(ax, second)
     ax.set_title(f"The optimum is where the lattice factor is 1 ({template.kernel}, with ghosts)",
                  fontsize=10)
     fig.legend(loc="outside lower center", ncols=2, fontsize=8)
     _save(fig, paths[0])
+
+
+def _align_zeros(ax, other):
+    """Widen ``other``'s y limits (in its own scale, symlog included) so that its zero sits at the
+    height of ``ax``'s: a twin axis' zero on the drawn zero line. Left alone unless both axes span
+    zero."""
+    def place(axis):  # the limits in scaled coordinates, and zero's fraction of the way up
+        scale = axis.yaxis.get_transform()
+        low, high = scale.transform(np.array([[v] for v in axis.get_ylim()])).ravel()
+        zero = float(scale.transform(np.array([[0.0]]))[0, 0])
+        return scale, low, high, (zero - low) / (high - low), zero
+
+    _, _, _, fraction, _ = place(ax)
+    scale, low, high, own, zero = place(other)
+    if not (0.0 < fraction < 1.0 and 0.0 < own < 1.0):
+        return
+    if own < fraction:  # zero too low on ``other``: lower its bottom
+        low = zero - fraction * (high - zero) / (1.0 - fraction)
+    else:  # too high: raise its top
+        high = zero + (1.0 - fraction) * (zero - low) / fraction
+    other.set_ylim(*scale.inverted().transform(np.array([[low], [high]])).ravel())
 
 
 def error_vs_time(table, paths):
