@@ -1,6 +1,7 @@
 """The figure registry (sphstudy.figures) and the figures' data and drawing (sphstudy.plots)."""
 from pathlib import Path
 
+import matplotlib.colors
 import numpy as np
 import pandas as pd
 import pytest
@@ -192,3 +193,48 @@ def test_lattice_factor_twin_axes_share_their_zero(monkeypatch, tmp_path):
     zeros = [axis.transData.transform((1.0, 0.0))[1] for axis in (left, right)]
     assert zeros[0] == pytest.approx(zeros[1], abs=0.5)
     assert right.get_ylim()[0] < 0.0 < right.get_ylim()[1]
+
+
+def _paper_lines(ax):
+    from sphstudy.plots import PAPER_H_OPT
+
+    return [line for line in ax.lines if list(line.get_xdata()) == [PAPER_H_OPT, PAPER_H_OPT]]
+
+
+@pytest.mark.parametrize("scene, drawn", [("plate", True), ("disk", False)])
+def test_fig3_draws_the_papers_optimum_on_the_papers_scene_only(monkeypatch, tmp_path, scene, drawn):
+    errors = {1.0: [-2.0, 3.0], 1.2: [-0.5, 0.4], 1.3: [0.2, -0.1], 1.5: [1.5, -2.0]}
+    (fig,) = _drawn(monkeypatch, "fig3_error_vs_h", _scan(errors, scene=scene), [tmp_path / "f.png"])
+    assert all(bool(_paper_lines(ax)) == drawn for ax in fig.axes)
+    labels = [text.get_text() for legend in fig.legends for text in legend.get_texts()]
+    assert any("paper's optimum" in label for label in labels) == drawn
+
+
+@pytest.mark.parametrize("near, linthresh", [(0.12, 0.2), (0.04, 0.05), (0.7, 1.0), (30.0, 1.0)])
+def test_fig3_linear_range_follows_the_error_near_the_optimum(monkeypatch, tmp_path, near, linthresh):
+    """Errors within +-``near`` around the optimum (and 9 % far from it): the symlog axis is linear
+    over the largest of them, rounded up to 1, 2 or 5 times a power of ten, at most 1 %."""
+    errors = {0.8: 9.0, 1.1: -near, 1.15: 0.3 * near, 1.2: 0.01 * near, 1.25: -0.5 * near, 1.6: -4.0}
+    (fig,) = _drawn(monkeypatch, "fig3_error_vs_h", _scan({h: [e, e] for h, e in errors.items()}),
+                    [tmp_path / "f.png"])
+    for ax in fig.axes:
+        assert ax.get_yscale() == "symlog"
+        assert ax.yaxis.get_transform().linthresh == pytest.approx(linthresh)
+    assert f"+-{linthresh:g} %" in fig.axes[0].get_ylabel()
+
+
+def test_fig3_refined_crossings_stand_apart_from_the_data_points(monkeypatch, tmp_path):
+    """On a dense scan the refined crossings are bigger than the data's dots, of another marker,
+    with a dark edge."""
+    h = np.round(np.arange(1.0, 1.5, 0.01), 2)
+    table = _scan({x: [0.1 * (x - 1.23), 0.2 * (x - 1.26)] for x in h})
+    pd.DataFrame({"kind": ["zero crossing"] * 2, "ghost": [False, True], "h_over_dx": [1.231, 1.262],
+                  "xtol": [1e-3] * 2}).to_csv(tmp_path / "h_opt.csv", index=False)
+    (fig,) = _drawn(monkeypatch, "fig3_error_vs_h", table, [tmp_path / "f.png"], tmp_path / "h_opt.csv")
+    for ax in fig.axes:
+        data = [line for line in ax.lines if len(line.get_xdata()) == h.size]
+        refined = [line for line in ax.lines if list(line.get_xdata()) in ([1.231], [1.262])]
+        assert len(data) == 1 and len(refined) == 1
+        assert refined[0].get_marker() != data[0].get_marker()
+        assert refined[0].get_markersize() >= 2 * data[0].get_markersize()
+        assert matplotlib.colors.to_rgba(refined[0].get_markeredgecolor()) == (0.0, 0.0, 0.0, 1.0)

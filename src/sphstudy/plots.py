@@ -40,11 +40,18 @@ QUOTED_SECONDS = ((31.82, _PAPER), (23.53, _PAPER),
 MEASURED = "measured here"
 CASE_SECONDS_LABEL = "whole case (build, eigenvalues, stepping, exact solution)"
 ISOTHERMS = np.arange(10.0, 100.0, 10.0)  # degree_Celsius
-# Fig. 3's error axis is linear within this many percent, logarithmic beyond: the narrow kernels'
-# errors (9 % at h/dx = 0.8) would otherwise flatten the curves near the optimum.
+# Fig. 3's error axis is linear within at most this many percent, logarithmic beyond: the narrow
+# kernels' errors (9 % at h/dx = 0.8) would otherwise flatten the curves near the optimum. Within
+# that cap the linear range is the data's (``_linear_range``): the largest |error| within
+# NEAR_OPTIMUM in h/dx of each line's grid optimum, rounded up to 1, 2 or 5 times a power of ten.
 SYMLOG_LINEAR = 1.0
+NEAR_OPTIMUM = 0.1
+# The scene the paper solved: its h_opt = 1.28 is drawn on Fig. 3 of that scene only.
+PAPER_SCENE = "plate"
 SYMLOG_TICKS = [sign * v for v in (0.5, 1, 2, 4, 8, 16, 32, 64) for sign in (-1, 1)] + [0.0]
 DPI = 130
+# Fig. 3's zero crossings refined by root finding: stars with a black edge, apart from the data's dots.
+REFINED_STYLE = {"marker": "*", "ms": 11, "mec": "k", "mew": 0.7, "zorder": 5}
 # Marker and colour of each outcome (table.outcome) in the stability map.
 OUTCOME_STYLE = {"accurate": ("o", "C2"), "stable": ("s", "C0"), "overshoot": ("^", "C1"),
                  "unstable": ("X", "C3"), "refused": ("v", "k")}
@@ -97,6 +104,8 @@ def fig3_error_vs_h(table, paths, refined=None):
     paper's h_opt = 1.28 dashed; the legend below the panels."""
     t = float(table.time[-1])
     crossings_found = _refined_crossings(refined)
+    scenes = table.scene.values if "scene" in table.dims else [table.attrs.get("scene", Case().scene)]
+    paper_scene = PAPER_SCENE in [str(scene) for scene in np.ravel(scenes)]
     ghosts = list(table.ghost.values) if "ghost" in table.dims else [bool(table.attrs["ghost"])]
     fig, axes = plt.subplots(1, len(ghosts), figsize=(5.2 * len(ghosts) + 1, 5.4), sharex=True,
                              sharey=True, squeeze=False, layout="constrained")
@@ -120,38 +129,60 @@ def fig3_error_vs_h(table, paths, refined=None):
                 mine = crossings_found
                 for axis, value in point.items():
                     mine = mine[mine[axis] == value] if axis in mine else mine
-                ax.plot(mine.h_over_dx, np.zeros(len(mine)), "o", ms=3, color=colour)
+                ax.plot(mine.h_over_dx, np.zeros(len(mine)), ls="none", **REFINED_STYLE, color=colour)
         ax.axhline(0.0, color="0.5", lw=0.8)
-        ax.axvline(PAPER_H_OPT, color="k", ls="--", lw=1)
+        if paper_scene:
+            ax.axvline(PAPER_H_OPT, color="k", ls="--", lw=1)
         ax.set_xlabel("smoothing length h / dx")
         ax.set_title("with ghost particles" if ghost else "without ghost particles")
         ax.grid(alpha=0.3)
     ax = axes[0][0]
-    ax.set_yscale("symlog", linthresh=SYMLOG_LINEAR)
+    linear = _linear_range(table)
+    ax.set_yscale("symlog", linthresh=linear)
     final = table.centre_error.isel(time=-1)
-    low = 1.15 * min(float(final.min()), -SYMLOG_LINEAR)  # NaN (failed cases) skipped
-    high = 1.15 * max(float(final.max()), SYMLOG_LINEAR)
-    ticks = [v for v in SYMLOG_TICKS if low <= v <= high]
+    low = 1.15 * min(float(final.min()), -linear)  # NaN (failed cases) skipped
+    high = 1.15 * max(float(final.max()), linear)
+    ticks = [v for v in _symlog_ticks(linear) if low <= v <= high]
     ax.set_yticks(ticks, [f"{v:g}" for v in ticks])
     ax.set_ylim(low, high)
     ax.set_ylabel(f"centre error at t = {t:g} s, (T_exact - T_SPH) / Ti [%]\n"
-                  f"(linear within +-{SYMLOG_LINEAR:g} %, logarithmic beyond)")
+                  f"(linear within +-{linear:g} %, logarithmic beyond)")
     handles, labels = ax.get_legend_handles_labels()
-    handles += [plt.Line2D([], [], color="k", ls="--", lw=1),
-                plt.Line2D([], [], ls="none", marker="o", ms=8, mfc="none", mec="0.3", mew=1.4),
+    if paper_scene:
+        handles.append(plt.Line2D([], [], color="k", ls="--", lw=1))
+        labels.append(f"paper's optimum h/dx = {PAPER_H_OPT} ({PAPER_SCENE})")
+    handles += [plt.Line2D([], [], ls="none", marker="o", ms=8, mfc="none", mec="0.3", mew=1.4),
                 plt.Line2D([], [], ls="none", marker="D", ms=6, mfc="none", mec="0.3", mew=1.4)]
-    labels += [f"paper's optimum h/dx = {PAPER_H_OPT}", "grid optimum (smallest |error|)",
-               "zero crossing (interpolated)"]
+    labels += ["grid optimum (smallest |error|)", "zero crossing (interpolated)"]
     if crossings_found is not None:
-        handles.append(plt.Line2D([], [], ls="none", marker="o", ms=3, color="0.3"))
+        handles.append(plt.Line2D([], [], ls="none", **REFINED_STYLE, color="0.3"))
         labels.append(f"zero crossing (root finding on real runs, to {crossings_found.xtol.max():g} in h/dx)")
     fig.legend(handles, labels, loc="outside lower center", ncols=3, fontsize=8)
     units = {"dt": " s"}
-    fixed = [f"{name} = {table.attrs[name]}{units.get(name, '')}"
+    fixed = [f"{name} = {table.attrs[name]}{units.get(name, '') if not isinstance(table.attrs[name], str) else ''}"
              for name in ("scene", "kernel", "laplacian", "integrator", "dt") if name in table.attrs]
     fig.suptitle("\n".join(textwrap.wrap(f"Centre error against smoothing length ({', '.join(fixed)})", 90)),
                  fontsize=10)
     _save(fig, paths[0])
+
+
+def _linear_range(table):
+    """Fig. 3's symlog linear range (percent): the largest |centre error| at the final time within
+    NEAR_OPTIMUM in h/dx of its line's grid optimum, rounded up to 1, 2 or 5 times a power of ten,
+    capped at SYMLOG_LINEAR (which a table without finite errors near an optimum gets)."""
+    final = table.centre_error.isel(time=-1)
+    near = np.abs(table.h_over_dx - table.h_opt_grid) <= NEAR_OPTIMUM + 1e-9
+    largest = float(np.abs(final.where(near)).max())  # NaN skipped; NaN if nothing is left
+    if not largest > 0.0:
+        return SYMLOG_LINEAR
+    power = 10.0 ** math.floor(math.log10(largest))
+    nice = next(step * power for step in (1.0, 2.0, 5.0, 10.0) if step * power >= largest * (1 - 1e-9))
+    return min(float(f"{nice:.3g}"), SYMLOG_LINEAR)
+
+
+def _symlog_ticks(linear):
+    """Ticks of a symlog axis linear within +-``linear``: 0, half of it and it, then doubling."""
+    return [0.0] + [sign * float(f"{linear * 2.0 ** k:.3g}") for k in range(-1, 12) for sign in (-1, 1)]
 
 
 def _refined_crossings(path):
