@@ -238,3 +238,33 @@ def test_fig3_refined_crossings_stand_apart_from_the_data_points(monkeypatch, tm
         assert refined[0].get_marker() != data[0].get_marker()
         assert refined[0].get_markersize() >= 2 * data[0].get_markersize()
         assert matplotlib.colors.to_rgba(refined[0].get_markeredgecolor()) == (0.0, 0.0, 0.0, 1.0)
+
+
+def _fake_case(name):
+    """A case file's fields for the contours: a 5 x 5 plate cooling, exact and SPH a little apart."""
+    x = np.linspace(0.0, 10.0, 5)
+    bump = np.outer(np.sin(np.pi * x / 10), np.sin(np.pi * x / 10))
+    return xr.Dataset({"T": (("time", "y", "x"), [95 * bump]), "T_exact": (("time", "y", "x"), [96 * bump]),
+                       "centre_error": ("time", [1.0]), "max_abs_error": ("time", [1.0])},
+                      coords={"time": [1.0], "x": x, "y": x}, attrs={"status": "completed", "name": name})
+
+
+@pytest.mark.parametrize("ghosts, errors, titles", [
+    ((False, True), {1.0: [0.9, 0.5], 1.2: [0.3, 0.1], 1.4: [0.6, 0.4]},
+     ["SPH with ghosts, h/dx = 1.2 (optimum)", "SPH without ghosts, h/dx = 1.2",
+      "conventional SPH: h/dx = 1, no ghosts"]),
+    ((False, True), {1.0: [0.9, 0.5], 1.2: [0.3, 0.3], 1.4: [0.6, 0.1]},
+     ["SPH with ghosts, h/dx = 1.4 (smallest error of the scan, at its end)",
+      "SPH without ghosts, h/dx = 1.4", "conventional SPH: h/dx = 1, no ghosts"]),
+    ((True,), {1.2: 0.3, 1.28: 0.1, 1.4: 0.2}, ["SPH with ghosts, h/dx = 1.28 (optimum)"]),
+])
+def test_contours_name_the_optimum_only_inside_the_scan_and_leave_out_missing_panels(
+        monkeypatch, tmp_path, ghosts, errors, titles):
+    """A grid optimum at the end of the scanned h/dx is called the scan's smallest error, not an
+    optimum; panels whose case the grid lacks (no ghost = false here) are not drawn, only named."""
+    from sphstudy import plots
+
+    monkeypatch.setattr(plots, "read_named_case", lambda path: _fake_case(Path(path).stem))
+    (fig,) = _drawn(monkeypatch, "contours", _scan(errors, ghosts=ghosts), [tmp_path / "c.png"], tmp_path)
+    assert [ax.get_title().replace("\n", " ") for ax in fig.axes] == titles
+    assert ("not in the grid" in fig.get_suptitle()) == (len(titles) < 3)

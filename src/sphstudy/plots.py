@@ -342,10 +342,16 @@ def _paper_view(table):
 def contours(table, paths, cases_dir):
     """The paper's Figs. 4-9, one file per output time: isotherms of the analytical solution
     (black) against SPH (dashed) with ghosts at the optimum h, without ghosts at that h, and
-    conventional SPH (h/dx = 1, no ghosts), at the resolution closest to n = 41."""
+    conventional SPH (h/dx = 1, no ghosts), at the resolution closest to n = 41. The optimum is
+    the grid's (``h_opt_grid``, smallest |centre error|); at either end of the scanned h/dx it is
+    no optimum, and its panel says so. A panel whose case is not in the grid is left out (named
+    under the panels), not drawn empty."""
     view = _paper_view(table)
     h_opt = float(table.h_opt_grid.sel(**view, ghost=True))
-    panels = [(f"SPH with ghosts, h/dx = {h_opt:g} (optimum)", True, h_opt),
+    scanned = table.h_over_dx.values
+    at_end = h_opt in (float(scanned.min()), float(scanned.max())) and len(scanned) > 1
+    which = "smallest error of the scan, at its end" if at_end else "optimum"
+    panels = [(f"SPH with ghosts, h/dx = {h_opt:g} ({which})", True, h_opt),
               (f"SPH without ghosts, h/dx = {h_opt:g}", False, h_opt),
               ("conventional SPH: h/dx = 1, no ghosts", False, CONVENTIONAL_H_OVER_DX)]
     files = {}  # each case file read once for all output times
@@ -353,25 +359,39 @@ def contours(table, paths, cases_dir):
         if h in table.h_over_dx and ghost in table.ghost:
             name = str(table.case.sel(**view, ghost=ghost, h_over_dx=h).values)
             files[ghost, h] = read_named_case(Path(cases_dir) / f"{name}.nc")
+    missing = [f"h/dx = {h:g}, ghost = {str(ghost).lower()}" for _, ghost, h in panels
+               if (ghost, h) not in files]
+    panels = [panel for panel in panels if (panel[1], panel[2]) in files]
     for time, path in zip(table.time.values, paths):
-        _contours_at(files, panels, view, float(time), path)
+        _contours_at(files, panels, view, float(time), path, missing)
 
 
-def _contours_at(files, panels, view, time, path):
-    """One file of ``contours``: the three panels at output ``time``."""
-    # Fixed margins: three square panels need no layout engine (half of this figure's drawing time).
-    fig, axes = plt.subplots(1, 3, figsize=(13, 5.2), gridspec_kw={
-        "left": 0.045, "right": 0.99, "bottom": 0.2, "top": 0.86, "wspace": 0.22})
-    for ax, (title, ghost, h) in zip(axes, panels):
-        ax.set_title(title, fontsize=10)
+def _contours_at(files, panels, view, time, path, missing=()):
+    """One file of ``contours``: its panels at output ``time``; the cases ``missing`` from the grid
+    named below them."""
+    # Fixed margins (in inches, whatever the number of panels): square panels need no layout
+    # engine (half of this figure's drawing time).
+    width, height = 0.6 + 4.35 * max(1, len(panels)), 5.2
+    title = f"Isotherms at t = {time:g} s ({'; '.join([_label(view)] * bool(view) + ['every 10 degC', 'errors in % of Ti'])})"
+    if missing:
+        title += "; not in the grid, not drawn: " + "; ".join(missing)
+    title = textwrap.wrap(title, int(12 * width))
+    headings = [textwrap.wrap(heading, 48) for heading, _, _ in panels]
+    top = 1 - (0.2 + 0.22 * len(title) + 0.2 * max(map(len, headings), default=0)) / height
+    fig, axes = plt.subplots(1, max(1, len(panels)), figsize=(width, height + 0.2 * (len(title) - 1)),
+                             squeeze=False, gridspec_kw={"left": 0.6 / width, "right": 1 - 0.1 / width,
+                                                         "bottom": 0.2, "top": top, "wspace": 0.22})
+    axes = axes[0]
+    if not panels:
+        axes[0].set_axis_off()
+    for ax, heading, (_, ghost, h) in zip(axes, headings, panels):
+        ax.set_title("\n".join(heading), fontsize=10)
         ax.set_aspect("equal")
         ax.set_xlabel("x [cm]")
         ax.set_ylabel("y [cm]")
-        ds = files.get((ghost, h))
-        if ds is None or "T" not in ds:
-            why = (f"h/dx = {h:g}, ghost = {str(ghost).lower()} not in the grid" if ds is None
-                   else f"no result: {ds.attrs['status']}")
-            ax.text(0.5, 0.5, why, ha="center", transform=ax.transAxes)
+        ds = files[ghost, h]
+        if "T" not in ds:
+            ax.text(0.5, 0.5, f"no result: {ds.attrs['status']}", ha="center", transform=ax.transAxes)
             continue
         at = ds.sel(time=time)
         exact = ax.contour(ds.x, ds.y, at.T_exact, ISOTHERMS, colors="k", linewidths=1.2)
@@ -381,7 +401,7 @@ def _contours_at(files, panels, view, time, path):
                       f"max |error| {float(at.max_abs_error):.3f} %", fontsize=9)
     handles = [plt.Line2D([], [], color="k"), plt.Line2D([], [], color="C3", ls="--")]
     fig.legend(handles, ["analytical", "SPH"], loc="lower center", ncols=2, fontsize=9)
-    fig.suptitle(f"Isotherms at t = {time:g} s ({_label(view)}; every 10 degC; errors in % of Ti)")
+    fig.suptitle("\n".join(title), fontsize=12 if len(panels) > 1 else 9)
     _save(fig, path)
 
 
