@@ -268,3 +268,15 @@ def test_contours_name_the_optimum_only_inside_the_scan_and_leave_out_missing_pa
     (fig,) = _drawn(monkeypatch, "contours", _scan(errors, ghosts=ghosts), [tmp_path / "c.png"], tmp_path)
     assert [ax.get_title().replace("\n", " ") for ax in fig.axes] == titles
     assert ("not in the grid" in fig.get_suptitle()) == (len(titles) < 3)
+
+
+def test_timing_takes_each_ghost_settings_own_optimum():
+    """With ghosts the smallest error is at h/dx 1.2, without at 1.4: "no ghosts at h_opt" is the
+    case without ghosts at 1.4, not at the with-ghost optimum 1.2."""
+    table = _scan({1.0: [0.9, 0.5], 1.2: [0.6, 0.05], 1.4: [0.1, 0.3]})
+    frame = timing_frame(table)
+    measured = frame[frame.source == MEASURED].set_index("configuration")
+    assert measured.loc["ghosts at h_opt"][["ghost", "h_over_dx"]].tolist() == [True, 1.2]
+    assert measured.loc["no ghosts at h_opt"][["ghost", "h_over_dx"]].tolist() == [False, 1.4]
+    assert measured.loc["no ghosts at h_opt", "centre_error"] == 0.1
+    assert measured.loc["conventional (h/dx = 1, no ghosts)"][["ghost", "h_over_dx"]].tolist() == [False, 1.0]

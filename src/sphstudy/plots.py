@@ -28,7 +28,8 @@ PAPER_H_OPT = 1.28
 PAPER_N = 41
 # Conventional SPH (Rook et al. 2007): h/dx = 1, no ghosts.
 CONVENTIONAL_H_OVER_DX = 1.0
-# The paper's timing comparison: (label, ghost, h/dx), None standing for the optimum with ghosts.
+# The paper's timing comparison: (label, ghost, h/dx), None standing for the grid optimum of that
+# ghost setting (its own: with ghosts and without, the optima may differ).
 CONFIGURATIONS = (("ghosts at h_opt", True, None), ("no ghosts at h_opt", False, None),
                   ("conventional (h/dx = 1, no ghosts)", False, CONVENTIONAL_H_OVER_DX))
 # Whole-run times (s) quoted for them by the paper (its Matlab code) and Rook et al. 2007, at n = 41.
@@ -406,18 +407,21 @@ def _contours_at(files, panels, view, time, path, missing=()):
 
 
 def timing_frame(table):
-    """Ghosts vs no ghosts at the optimum vs conventional SPH, for every combination of the axes
-    other than h_over_dx and ghost: measured solve, build and whole-case seconds (``case_seconds``,
+    """Ghosts vs no ghosts, each at its own grid optimum (``h_opt_grid`` of its ghost setting), vs
+    conventional SPH, for every combination of the axes other than h_over_dx and ghost: measured solve, build and whole-case seconds (``case_seconds``,
     CASE_SECONDS_LABEL; NaN for files without it) and the errors at the final time, then the
     whole-run times quoted by the paper and Rook et al. (other machines) as their case_seconds."""
     check_figures(["timing"], grid_axes(table), "the table")
-    h_opt = table.h_opt_grid.sel(ghost=True)
+    others = table.h_opt_grid.sel(ghost=True)  # one row each combination of the other axes
     final = table.isel(time=-1)
     rows = []
-    for index in np.ndindex(h_opt.shape):
-        where = {d: h_opt[d].values[i] for d, i in zip(h_opt.dims, index)}
+    for index in np.ndindex(others.shape):
+        where = {d: others[d].values[i] for d, i in zip(others.dims, index)}
         for label, ghost, h_over_dx in CONFIGURATIONS:
-            h_over_dx = float(h_opt.values[index]) if h_over_dx is None else h_over_dx
+            if h_over_dx is None:
+                if ghost not in table.ghost:
+                    continue
+                h_over_dx = float(table.h_opt_grid.sel(**where, ghost=ghost))
             if h_over_dx not in table.h_over_dx:
                 continue
             point = final.sel(**where, ghost=ghost, h_over_dx=h_over_dx)
@@ -459,14 +463,17 @@ def timing(table, paths):
                          " - other machines")
             for xi, v in zip(x, values):
                 ax.text(xi + 1.5 * width, v, f"{v:g}", ha="center", va="bottom", fontsize=6)
-        ax.set_xticks(x, [label.replace(" (", "\n(") for label in labels], fontsize=8)
+        ax.set_xticks(x, [label.replace(" (", "\n(") + ("" if math.isnan(h) or label.startswith("conv")
+                                                           else f"\n(h/dx = {h:g})")
+                          for label, h in zip(labels, rows.h_over_dx)], fontsize=8)
         _log_scale(ax, "y")
         ax.set_title(f"n = {n} ({n} x {n} particles)")
         ax.grid(axis="y", alpha=0.3, which="both")
     axes[0][0].set_ylabel("time [s]")
     handles = {text: h for ax in axes[0] for h, text in zip(*ax.get_legend_handles_labels())}
     fig.legend(handles.values(), handles.keys(), loc="outside lower center", ncols=2, fontsize=8)
-    fig.suptitle("Ghosts vs no ghosts at the optimum h vs conventional SPH:\ntime on this machine",
+    fig.suptitle("Ghosts vs no ghosts, each at its own optimum h, vs conventional SPH:\n"
+                 "time on this machine",
                  fontsize=11)
     _save(fig, paths[1])
 
