@@ -2,6 +2,7 @@
 from pathlib import Path
 
 import matplotlib.colors
+import matplotlib.text
 import numpy as np
 import pandas as pd
 import pytest
@@ -171,7 +172,7 @@ def _scan(errors, ghosts=(False, True), scene="plate", n=11):
                                             for g in ghosts] for x in h]),
          "status": (("h_over_dx", "ghost"), np.full(shape, "completed"))},
         coords={"h_over_dx": h, "ghost": list(ghosts), "time": [1.0]},
-        attrs={"scene": scene, "kernel": "cubic_spline", "n": n})
+        attrs={"scene": scene, "method": "sph", "kernel": "cubic_spline", "n": n})
     return with_optimum(table)
 
 
@@ -280,3 +281,22 @@ def test_timing_takes_each_ghost_settings_own_optimum():
     assert measured.loc["no ghosts at h_opt"][["ghost", "h_over_dx"]].tolist() == [False, 1.4]
     assert measured.loc["no ghosts at h_opt", "centre_error"] == 0.1
     assert measured.loc["conventional (h/dx = 1, no ghosts)"][["ghost", "h_over_dx"]].tolist() == [False, 1.0]
+
+
+@pytest.mark.parametrize("count, front", [(121, "few"), (121, "all"), (3, "all")])
+def test_speed_vs_error_labels_the_front_only_and_at_most_30(monkeypatch, tmp_path, count, front):
+    """A dense scan (2 x 121 cases, params/fine.yaml's size): only Pareto-front points carry an h/dx
+    label, and never more than 30; a small front is labelled whole."""
+    from sphstudy import plots
+
+    h = np.round(np.linspace(0.8, 2.0, count), 3)
+    table = _scan({x: [1.0 + abs(x - 1.3), 0.5 + abs(x - 1.25)] for x in h})
+    # "all": faster for every larger error, so the whole of one ghost setting is on the front.
+    seconds = 1.0 / table.max_abs_error.isel(time=-1) if front == "all" else 1.0 + 0.0 * table.solve_seconds
+    table["solve_seconds"] = seconds.transpose("h_over_dx", "ghost")
+    (fig,) = _drawn(monkeypatch, "speed_vs_error", table, [tmp_path / "s.csv", tmp_path / "s.png"])
+    frame = pd.read_csv(tmp_path / "s.csv")
+    labels = [text for text in fig.axes[0].texts if isinstance(text, matplotlib.text.Annotation)]
+    assert 0 < len(labels) == min(frame.pareto.sum(), plots.MAX_LABELS)
+    on_front = {(row.max_abs_error, row.solve_seconds) for row in frame[frame.pareto].itertuples()}
+    assert all(tuple(label.xy) in on_front for label in labels)

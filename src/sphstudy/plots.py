@@ -51,6 +51,8 @@ NEAR_OPTIMUM = 0.1
 PAPER_SCENE = "plate"
 SYMLOG_TICKS = [sign * v for v in (0.5, 1, 2, 4, 8, 16, 32, 64) for sign in (-1, 1)] + [0.0]
 DPI = 130
+# speed_vs_error labels at most this many points (of the Pareto front) by their h/dx.
+MAX_LABELS = 30
 # Fig. 3's zero crossings refined by root finding: stars with a black edge, apart from the data's dots.
 REFINED_STYLE = {"marker": "*", "ms": 11, "mec": "k", "mew": 0.7, "zorder": 5}
 # Marker and colour of each outcome (table.outcome) in the stability map.
@@ -490,11 +492,20 @@ def speed_frame(table):
     return frame.assign(pareto=(frame.solve_seconds < fastest_so_far).to_numpy()).reset_index(drop=True)
 
 
+def _labelled(frame):
+    """The points of ``speed_frame``'s ``frame`` that ``speed_vs_error`` labels by h/dx: the SPH
+    points on the Pareto front, at most MAX_LABELS of them (evenly spread along it)."""
+    front = frame[frame.pareto & (frame.method == "sph")]
+    if len(front) > MAX_LABELS:
+        front = front.iloc[np.unique(np.linspace(0, len(front) - 1, MAX_LABELS).round().astype(int))]
+    return front
+
+
 def speed_vs_error(table, paths):
     """``speed_frame`` to its CSV (paths[0]), and drawn (paths[1]): solve time against max |error|
     at each case's t_end for every completed case, one colour per combination of the swept text and
-    true/false parameters (ghost, method, integrator, ...), one marker per resolution n, each SPH
-    point labelled by its h/dx; the Pareto front as a line; the legend beside the axes."""
+    true/false parameters (ghost, method, integrator, ...), one marker per resolution n; the Pareto
+    front as a line, its SPH points labelled by their h/dx (``_labelled``); the legend beside the axes."""
     frame = speed_frame(table)
     frame.to_csv(paths[0], index=False)
     # Series are the parameters that are text or true/false by nature (their Case default), not
@@ -510,9 +521,9 @@ def speed_vs_error(table, paths):
             ax.scatter(points.max_abs_error, points.solve_seconds, marker=markers[n], s=22,
                        facecolors="none", edgecolors=f"C{k}", linewidths=1.2,
                        label=label if n == rows.n.min() else None)
-    for row in frame[frame.method == "sph"].itertuples():
+    for row in _labelled(frame).itertuples():
         ax.annotate(f"{row.h_over_dx:g}", (row.max_abs_error, row.solve_seconds), xytext=(3, 2),
-                    textcoords="offset points", fontsize=5.5, color="0.25")
+                    textcoords="offset points", fontsize=7, color="0.25")
     front = frame[frame.pareto]
     ax.step(front.max_abs_error, front.solve_seconds, where="post", color="k", lw=1, alpha=0.6,
             label="Pareto front (nothing both faster and more accurate)")
@@ -522,7 +533,7 @@ def speed_vs_error(table, paths):
     _log_scale(ax, "y")
     ax.set_xlabel("max |error| over evolving particles at t_end [% of Ti]")
     ax.set_ylabel("solve time (time stepping) [s]")
-    ax.set_title("Cost against accuracy: every completed case\n(SPH points labelled by h/dx)",
+    ax.set_title("Cost against accuracy: every completed case\n(SPH points on the front labelled by h/dx)",
                  fontsize=10)
     ax.grid(alpha=0.3, which="both")
     fig.legend(fontsize=8, loc="outside right upper")
