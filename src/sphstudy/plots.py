@@ -159,7 +159,8 @@ def fig3_error_vs_h(table, paths, refined=None):
     labels += ["grid optimum (smallest |error|)", "zero crossing (interpolated)"]
     if crossings_found is not None:
         handles.append(plt.Line2D([], [], ls="none", **REFINED_STYLE, color="0.3"))
-        labels.append(f"zero crossing (root finding on real runs, to {crossings_found.xtol.max():g} in h/dx)")
+        within = f", to {crossings_found.xtol.max():g} in h/dx" if "xtol" in crossings_found else ""
+        labels.append(f"zero crossing (root finding on real runs{within})")
     fig.legend(handles, labels, loc="outside lower center", ncols=3, fontsize=8)
     units = {"dt": " s"}
     fixed = [f"{name} = {table.attrs[name]}{units.get(name, '') if not isinstance(table.attrs[name], str) else ''}"
