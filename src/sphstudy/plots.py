@@ -28,7 +28,8 @@ PAPER_H_OPT = 1.28
 PAPER_N = 41
 # Conventional SPH (Rook et al. 2007): h/dx = 1, no ghosts.
 CONVENTIONAL_H_OVER_DX = 1.0
-# The paper's timing comparison: (label, ghost, h/dx), None standing for the optimum with ghosts.
+# The paper's timing comparison: (label, ghost, h/dx), None standing for the grid optimum of that
+# ghost setting (its own: with ghosts and without, the optima may differ).
 CONFIGURATIONS = (("ghosts at h_opt", True, None), ("no ghosts at h_opt", False, None),
                   ("conventional (h/dx = 1, no ghosts)", False, CONVENTIONAL_H_OVER_DX))
 # Whole-run times (s) quoted for them by the paper (its Matlab code) and Rook et al. 2007, at n = 41.
@@ -40,11 +41,20 @@ QUOTED_SECONDS = ((31.82, _PAPER), (23.53, _PAPER),
 MEASURED = "measured here"
 CASE_SECONDS_LABEL = "whole case (build, eigenvalues, stepping, exact solution)"
 ISOTHERMS = np.arange(10.0, 100.0, 10.0)  # degree_Celsius
-# Fig. 3's error axis is linear within this many percent, logarithmic beyond: the narrow kernels'
-# errors (9 % at h/dx = 0.8) would otherwise flatten the curves near the optimum.
+# Fig. 3's error axis is linear within at most this many percent, logarithmic beyond: the narrow
+# kernels' errors (9 % at h/dx = 0.8) would otherwise flatten the curves near the optimum. Within
+# that cap the linear range is the data's (``_linear_range``): the largest |error| within
+# NEAR_OPTIMUM in h/dx of each line's grid optimum, rounded up to 1, 2 or 5 times a power of ten.
 SYMLOG_LINEAR = 1.0
+NEAR_OPTIMUM = 0.1
+# The scene the paper solved: its h_opt = 1.28 is drawn on Fig. 3 of that scene only.
+PAPER_SCENE = "plate"
 SYMLOG_TICKS = [sign * v for v in (0.5, 1, 2, 4, 8, 16, 32, 64) for sign in (-1, 1)] + [0.0]
 DPI = 130
+# speed_vs_error labels at most this many points (of the Pareto front) by their h/dx.
+MAX_LABELS = 30
+# Fig. 3's zero crossings refined by root finding: stars with a black edge, apart from the data's dots.
+REFINED_STYLE = {"marker": "*", "ms": 11, "mec": "k", "mew": 0.7, "zorder": 5}
 # Marker and colour of each outcome (table.outcome) in the stability map.
 OUTCOME_STYLE = {"accurate": ("o", "C2"), "stable": ("s", "C0"), "overshoot": ("^", "C1"),
                  "unstable": ("X", "C3"), "refused": ("v", "k")}
@@ -97,6 +107,8 @@ def fig3_error_vs_h(table, paths, refined=None):
     paper's h_opt = 1.28 dashed; the legend below the panels."""
     t = float(table.time[-1])
     crossings_found = _refined_crossings(refined)
+    scenes = table.scene.values if "scene" in table.dims else [table.attrs.get("scene", Case().scene)]
+    paper_scene = PAPER_SCENE in [str(scene) for scene in np.ravel(scenes)]
     ghosts = list(table.ghost.values) if "ghost" in table.dims else [bool(table.attrs["ghost"])]
     fig, axes = plt.subplots(1, len(ghosts), figsize=(5.2 * len(ghosts) + 1, 5.4), sharex=True,
                              sharey=True, squeeze=False, layout="constrained")
@@ -120,38 +132,61 @@ def fig3_error_vs_h(table, paths, refined=None):
                 mine = crossings_found
                 for axis, value in point.items():
                     mine = mine[mine[axis] == value] if axis in mine else mine
-                ax.plot(mine.h_over_dx, np.zeros(len(mine)), "o", ms=3, color=colour)
+                ax.plot(mine.h_over_dx, np.zeros(len(mine)), ls="none", **REFINED_STYLE, color=colour)
         ax.axhline(0.0, color="0.5", lw=0.8)
-        ax.axvline(PAPER_H_OPT, color="k", ls="--", lw=1)
+        if paper_scene:
+            ax.axvline(PAPER_H_OPT, color="k", ls="--", lw=1)
         ax.set_xlabel("smoothing length h / dx")
         ax.set_title("with ghost particles" if ghost else "without ghost particles")
         ax.grid(alpha=0.3)
     ax = axes[0][0]
-    ax.set_yscale("symlog", linthresh=SYMLOG_LINEAR)
+    linear = _linear_range(table)
+    ax.set_yscale("symlog", linthresh=linear)
     final = table.centre_error.isel(time=-1)
-    low = 1.15 * min(float(final.min()), -SYMLOG_LINEAR)  # NaN (failed cases) skipped
-    high = 1.15 * max(float(final.max()), SYMLOG_LINEAR)
-    ticks = [v for v in SYMLOG_TICKS if low <= v <= high]
+    low = 1.15 * min(float(final.min()), -linear)  # NaN (failed cases) skipped
+    high = 1.15 * max(float(final.max()), linear)
+    ticks = [v for v in _symlog_ticks(linear) if low <= v <= high]
     ax.set_yticks(ticks, [f"{v:g}" for v in ticks])
     ax.set_ylim(low, high)
     ax.set_ylabel(f"centre error at t = {t:g} s, (T_exact - T_SPH) / Ti [%]\n"
-                  f"(linear within +-{SYMLOG_LINEAR:g} %, logarithmic beyond)")
+                  f"(linear within +-{linear:g} %, logarithmic beyond)")
     handles, labels = ax.get_legend_handles_labels()
-    handles += [plt.Line2D([], [], color="k", ls="--", lw=1),
-                plt.Line2D([], [], ls="none", marker="o", ms=8, mfc="none", mec="0.3", mew=1.4),
+    if paper_scene:
+        handles.append(plt.Line2D([], [], color="k", ls="--", lw=1))
+        labels.append(f"paper's optimum h/dx = {PAPER_H_OPT} ({PAPER_SCENE})")
+    handles += [plt.Line2D([], [], ls="none", marker="o", ms=8, mfc="none", mec="0.3", mew=1.4),
                 plt.Line2D([], [], ls="none", marker="D", ms=6, mfc="none", mec="0.3", mew=1.4)]
-    labels += [f"paper's optimum h/dx = {PAPER_H_OPT}", "grid optimum (smallest |error|)",
-               "zero crossing (interpolated)"]
+    labels += ["grid optimum (smallest |error|)", "zero crossing (interpolated)"]
     if crossings_found is not None:
-        handles.append(plt.Line2D([], [], ls="none", marker="o", ms=3, color="0.3"))
-        labels.append(f"zero crossing (root finding on real runs, to {crossings_found.xtol.max():g} in h/dx)")
+        handles.append(plt.Line2D([], [], ls="none", **REFINED_STYLE, color="0.3"))
+        within = f", to {crossings_found.xtol.max():g} in h/dx" if "xtol" in crossings_found else ""
+        labels.append(f"zero crossing (root finding on real runs{within})")
     fig.legend(handles, labels, loc="outside lower center", ncols=3, fontsize=8)
     units = {"dt": " s"}
-    fixed = [f"{name} = {table.attrs[name]}{units.get(name, '')}"
+    fixed = [f"{name} = {table.attrs[name]}{units.get(name, '') if not isinstance(table.attrs[name], str) else ''}"
              for name in ("scene", "kernel", "laplacian", "integrator", "dt") if name in table.attrs]
     fig.suptitle("\n".join(textwrap.wrap(f"Centre error against smoothing length ({', '.join(fixed)})", 90)),
                  fontsize=10)
     _save(fig, paths[0])
+
+
+def _linear_range(table):
+    """Fig. 3's symlog linear range (percent): the largest |centre error| at the final time within
+    NEAR_OPTIMUM in h/dx of its line's grid optimum, rounded up to 1, 2 or 5 times a power of ten,
+    capped at SYMLOG_LINEAR (which a table without finite errors near an optimum gets)."""
+    final = table.centre_error.isel(time=-1)
+    near = np.abs(table.h_over_dx - table.h_opt_grid) <= NEAR_OPTIMUM + 1e-9
+    largest = float(np.abs(final.where(near)).max())  # NaN skipped; NaN if nothing is left
+    if not largest > 0.0:
+        return SYMLOG_LINEAR
+    power = 10.0 ** math.floor(math.log10(largest))
+    nice = next(step * power for step in (1.0, 2.0, 5.0, 10.0) if step * power >= largest * (1 - 1e-9))
+    return min(float(f"{nice:.3g}"), SYMLOG_LINEAR)
+
+
+def _symlog_ticks(linear):
+    """Ticks of a symlog axis linear within +-``linear``: 0, half of it and it, then doubling."""
+    return [0.0] + [sign * float(f"{linear * 2.0 ** k:.3g}") for k in range(-1, 12) for sign in (-1, 1)]
 
 
 def _refined_crossings(path):
@@ -187,6 +222,7 @@ def lattice_factor(table, paths):
     low, high = ax.get_ylim()
     ticks = [v for v in SYMLOG_TICKS if low <= v <= high]
     ax.set_yticks(ticks, [f"{v:g}" for v in ticks])
+    ax.set_ylim(low, high)  # fixed: the right axis' zero is aligned to it
     ax.set_xlabel("smoothing length h / dx")
     ax.set_ylabel(f"centre error at t = {t:g} s [% of Ti]\n(linear within +-{SYMLOG_LINEAR:g} %)")
     ax.grid(alpha=0.3)
@@ -194,10 +230,32 @@ def lattice_factor(table, paths):
     second.plot(h, S - 1.0, color="C3", lw=1, alpha=0.7)
     second.set_yscale("symlog", linthresh=1e-3)
     second.set_ylabel("S(h/dx) - 1 (red; dotted lines: S = 1)", color="C3")
+    _align_zeros(ax, second)
     ax.set_title(f"The optimum is where the lattice factor is 1 ({template.kernel}, with ghosts)",
                  fontsize=10)
     fig.legend(loc="outside lower center", ncols=2, fontsize=8)
     _save(fig, paths[0])
+
+
+def _align_zeros(ax, other):
+    """Widen ``other``'s y limits (in its own scale, symlog included) so that its zero sits at the
+    height of ``ax``'s: a twin axis' zero on the drawn zero line. Left alone unless both axes span
+    zero."""
+    def place(axis):  # the limits in scaled coordinates, and zero's fraction of the way up
+        scale = axis.yaxis.get_transform()
+        low, high = scale.transform(np.array([[v] for v in axis.get_ylim()])).ravel()
+        zero = float(scale.transform(np.array([[0.0]]))[0, 0])
+        return scale, low, high, (zero - low) / (high - low), zero
+
+    _, _, _, fraction, _ = place(ax)
+    scale, low, high, own, zero = place(other)
+    if not (0.0 < fraction < 1.0 and 0.0 < own < 1.0):
+        return
+    if own < fraction:  # zero too low on ``other``: lower its bottom
+        low = zero - fraction * (high - zero) / (1.0 - fraction)
+    else:  # too high: raise its top
+        high = zero + (1.0 - fraction) * (zero - low) / fraction
+    other.set_ylim(*scale.inverted().transform(np.array([[low], [high]])).ravel())
 
 
 def error_vs_time(table, paths):
@@ -288,10 +346,16 @@ def _paper_view(table):
 def contours(table, paths, cases_dir):
     """The paper's Figs. 4-9, one file per output time: isotherms of the analytical solution
     (black) against SPH (dashed) with ghosts at the optimum h, without ghosts at that h, and
-    conventional SPH (h/dx = 1, no ghosts), at the resolution closest to n = 41."""
+    conventional SPH (h/dx = 1, no ghosts), at the resolution closest to n = 41. The optimum is
+    the grid's (``h_opt_grid``, smallest |centre error|); at either end of the scanned h/dx it is
+    no optimum, and its panel says so. A panel whose case is not in the grid is left out (named
+    under the panels), not drawn empty."""
     view = _paper_view(table)
     h_opt = float(table.h_opt_grid.sel(**view, ghost=True))
-    panels = [(f"SPH with ghosts, h/dx = {h_opt:g} (optimum)", True, h_opt),
+    scanned = table.h_over_dx.values
+    at_end = h_opt in (float(scanned.min()), float(scanned.max())) and len(scanned) > 1
+    which = "smallest error of the scan, at its end" if at_end else "optimum"
+    panels = [(f"SPH with ghosts, h/dx = {h_opt:g} ({which})", True, h_opt),
               (f"SPH without ghosts, h/dx = {h_opt:g}", False, h_opt),
               ("conventional SPH: h/dx = 1, no ghosts", False, CONVENTIONAL_H_OVER_DX)]
     files = {}  # each case file read once for all output times
@@ -299,25 +363,39 @@ def contours(table, paths, cases_dir):
         if h in table.h_over_dx and ghost in table.ghost:
             name = str(table.case.sel(**view, ghost=ghost, h_over_dx=h).values)
             files[ghost, h] = read_named_case(Path(cases_dir) / f"{name}.nc")
+    missing = [f"h/dx = {h:g}, ghost = {str(ghost).lower()}" for _, ghost, h in panels
+               if (ghost, h) not in files]
+    panels = [panel for panel in panels if (panel[1], panel[2]) in files]
     for time, path in zip(table.time.values, paths):
-        _contours_at(files, panels, view, float(time), path)
+        _contours_at(files, panels, view, float(time), path, missing)
 
 
-def _contours_at(files, panels, view, time, path):
-    """One file of ``contours``: the three panels at output ``time``."""
-    # Fixed margins: three square panels need no layout engine (half of this figure's drawing time).
-    fig, axes = plt.subplots(1, 3, figsize=(13, 5.2), gridspec_kw={
-        "left": 0.045, "right": 0.99, "bottom": 0.2, "top": 0.86, "wspace": 0.22})
-    for ax, (title, ghost, h) in zip(axes, panels):
-        ax.set_title(title, fontsize=10)
+def _contours_at(files, panels, view, time, path, missing=()):
+    """One file of ``contours``: its panels at output ``time``; the cases ``missing`` from the grid
+    named below them."""
+    # Fixed margins (in inches, whatever the number of panels): square panels need no layout
+    # engine (half of this figure's drawing time).
+    width, height = 0.6 + 4.35 * max(1, len(panels)), 5.2
+    title = f"Isotherms at t = {time:g} s ({'; '.join([_label(view)] * bool(view) + ['every 10 degC', 'errors in % of Ti'])})"
+    if missing:
+        title += "; not in the grid, not drawn: " + "; ".join(missing)
+    title = textwrap.wrap(title, int(12 * width))
+    headings = [textwrap.wrap(heading, 48) for heading, _, _ in panels]
+    top = 1 - (0.2 + 0.22 * len(title) + 0.2 * max(map(len, headings), default=0)) / height
+    fig, axes = plt.subplots(1, max(1, len(panels)), figsize=(width, height + 0.2 * (len(title) - 1)),
+                             squeeze=False, gridspec_kw={"left": 0.6 / width, "right": 1 - 0.1 / width,
+                                                         "bottom": 0.2, "top": top, "wspace": 0.22})
+    axes = axes[0]
+    if not panels:
+        axes[0].set_axis_off()
+    for ax, heading, (_, ghost, h) in zip(axes, headings, panels):
+        ax.set_title("\n".join(heading), fontsize=10)
         ax.set_aspect("equal")
         ax.set_xlabel("x [cm]")
         ax.set_ylabel("y [cm]")
-        ds = files.get((ghost, h))
-        if ds is None or "T" not in ds:
-            why = (f"h/dx = {h:g}, ghost = {str(ghost).lower()} not in the grid" if ds is None
-                   else f"no result: {ds.attrs['status']}")
-            ax.text(0.5, 0.5, why, ha="center", transform=ax.transAxes)
+        ds = files[ghost, h]
+        if "T" not in ds:
+            ax.text(0.5, 0.5, f"no result: {ds.attrs['status']}", ha="center", transform=ax.transAxes)
             continue
         at = ds.sel(time=time)
         exact = ax.contour(ds.x, ds.y, at.T_exact, ISOTHERMS, colors="k", linewidths=1.2)
@@ -327,23 +405,26 @@ def _contours_at(files, panels, view, time, path):
                       f"max |error| {float(at.max_abs_error):.3f} %", fontsize=9)
     handles = [plt.Line2D([], [], color="k"), plt.Line2D([], [], color="C3", ls="--")]
     fig.legend(handles, ["analytical", "SPH"], loc="lower center", ncols=2, fontsize=9)
-    fig.suptitle(f"Isotherms at t = {time:g} s ({_label(view)}; every 10 degC; errors in % of Ti)")
+    fig.suptitle("\n".join(title), fontsize=12 if len(panels) > 1 else 9)
     _save(fig, path)
 
 
 def timing_frame(table):
-    """Ghosts vs no ghosts at the optimum vs conventional SPH, for every combination of the axes
-    other than h_over_dx and ghost: measured solve, build and whole-case seconds (``case_seconds``,
+    """Ghosts vs no ghosts, each at its own grid optimum (``h_opt_grid`` of its ghost setting), vs
+    conventional SPH, for every combination of the axes other than h_over_dx and ghost: measured solve, build and whole-case seconds (``case_seconds``,
     CASE_SECONDS_LABEL; NaN for files without it) and the errors at the final time, then the
     whole-run times quoted by the paper and Rook et al. (other machines) as their case_seconds."""
     check_figures(["timing"], grid_axes(table), "the table")
-    h_opt = table.h_opt_grid.sel(ghost=True)
+    others = table.h_opt_grid.sel(ghost=True)  # one row each combination of the other axes
     final = table.isel(time=-1)
     rows = []
-    for index in np.ndindex(h_opt.shape):
-        where = {d: h_opt[d].values[i] for d, i in zip(h_opt.dims, index)}
+    for index in np.ndindex(others.shape):
+        where = {d: others[d].values[i] for d, i in zip(others.dims, index)}
         for label, ghost, h_over_dx in CONFIGURATIONS:
-            h_over_dx = float(h_opt.values[index]) if h_over_dx is None else h_over_dx
+            if h_over_dx is None:
+                if ghost not in table.ghost:
+                    continue
+                h_over_dx = float(table.h_opt_grid.sel(**where, ghost=ghost))
             if h_over_dx not in table.h_over_dx:
                 continue
             point = final.sel(**where, ghost=ghost, h_over_dx=h_over_dx)
@@ -385,14 +466,17 @@ def timing(table, paths):
                          " - other machines")
             for xi, v in zip(x, values):
                 ax.text(xi + 1.5 * width, v, f"{v:g}", ha="center", va="bottom", fontsize=6)
-        ax.set_xticks(x, [label.replace(" (", "\n(") for label in labels], fontsize=8)
+        ax.set_xticks(x, [label.replace(" (", "\n(") + ("" if math.isnan(h) or label.startswith("conv")
+                                                           else f"\n(h/dx = {h:g})")
+                          for label, h in zip(labels, rows.h_over_dx)], fontsize=8)
         _log_scale(ax, "y")
         ax.set_title(f"n = {n} ({n} x {n} particles)")
         ax.grid(axis="y", alpha=0.3, which="both")
     axes[0][0].set_ylabel("time [s]")
     handles = {text: h for ax in axes[0] for h, text in zip(*ax.get_legend_handles_labels())}
     fig.legend(handles.values(), handles.keys(), loc="outside lower center", ncols=2, fontsize=8)
-    fig.suptitle("Ghosts vs no ghosts at the optimum h vs conventional SPH:\ntime on this machine",
+    fig.suptitle("Ghosts vs no ghosts, each at its own optimum h, vs conventional SPH:\n"
+                 "time on this machine",
                  fontsize=11)
     _save(fig, paths[1])
 
@@ -409,11 +493,20 @@ def speed_frame(table):
     return frame.assign(pareto=(frame.solve_seconds < fastest_so_far).to_numpy()).reset_index(drop=True)
 
 
+def _labelled(frame):
+    """The points of ``speed_frame``'s ``frame`` that ``speed_vs_error`` labels by h/dx: the SPH
+    points on the Pareto front, at most MAX_LABELS of them (evenly spread along it)."""
+    front = frame[frame.pareto & (frame.method == "sph")]
+    if len(front) > MAX_LABELS:
+        front = front.iloc[np.unique(np.linspace(0, len(front) - 1, MAX_LABELS).round().astype(int))]
+    return front
+
+
 def speed_vs_error(table, paths):
     """``speed_frame`` to its CSV (paths[0]), and drawn (paths[1]): solve time against max |error|
     at each case's t_end for every completed case, one colour per combination of the swept text and
-    true/false parameters (ghost, method, integrator, ...), one marker per resolution n, each SPH
-    point labelled by its h/dx; the Pareto front as a line; the legend beside the axes."""
+    true/false parameters (ghost, method, integrator, ...), one marker per resolution n; the Pareto
+    front as a line, its SPH points labelled by their h/dx (``_labelled``); the legend beside the axes."""
     frame = speed_frame(table)
     frame.to_csv(paths[0], index=False)
     # Series are the parameters that are text or true/false by nature (their Case default), not
@@ -429,9 +522,9 @@ def speed_vs_error(table, paths):
             ax.scatter(points.max_abs_error, points.solve_seconds, marker=markers[n], s=22,
                        facecolors="none", edgecolors=f"C{k}", linewidths=1.2,
                        label=label if n == rows.n.min() else None)
-    for row in frame[frame.method == "sph"].itertuples():
+    for row in _labelled(frame).itertuples():
         ax.annotate(f"{row.h_over_dx:g}", (row.max_abs_error, row.solve_seconds), xytext=(3, 2),
-                    textcoords="offset points", fontsize=5.5, color="0.25")
+                    textcoords="offset points", fontsize=7, color="0.25")
     front = frame[frame.pareto]
     ax.step(front.max_abs_error, front.solve_seconds, where="post", color="k", lw=1, alpha=0.6,
             label="Pareto front (nothing both faster and more accurate)")
@@ -441,7 +534,7 @@ def speed_vs_error(table, paths):
     _log_scale(ax, "y")
     ax.set_xlabel("max |error| over evolving particles at t_end [% of Ti]")
     ax.set_ylabel("solve time (time stepping) [s]")
-    ax.set_title("Cost against accuracy: every completed case\n(SPH points labelled by h/dx)",
+    ax.set_title("Cost against accuracy: every completed case\n(SPH points on the front labelled by h/dx)",
                  fontsize=10)
     ax.grid(alpha=0.3, which="both")
     fig.legend(fontsize=8, loc="outside right upper")
