@@ -21,8 +21,7 @@ nearest its position (a row moves rigidly, so no two particles of a row share on
 Both kinds of problem (``Lagrangian``, ``Grid``) give the stepping what it needs: the unknowns'
 start ``u0``, the right-hand side ``f(t, u, out)``, where the unknowns are at time t
 (``positions``), their lattice ``row``, whether the scheme keeps the maximum principle exactly
-(``monotone``), the stability ``limits``, the ``accuracy`` bounds of dt, attributes and
-``counters`` read after the run.
+(``monotone``), the stability ``limits``, the ``accuracy`` bounds of dt and attributes.
 """
 import functools
 import math
@@ -102,7 +101,6 @@ def solve(case, progress):
         progress.finish()
     attrs["solve_seconds"] = time.perf_counter() - start
     attrs["max_overshoot"] = result.overshoot
-    attrs.update(problem.counters())
     if result.failed_step:
         t = result.failed_step * stepped.dt
         reason = (f"unstable: {case.integrator} with dt = {stepped.dt:g} s left the band "
@@ -159,9 +157,6 @@ class Lagrangian:
     def positions(self, t):
         x, y = self.particles.motion.positions(t)
         return x[self.particles.evolving], y[self.particles.evolving]
-
-    def counters(self):
-        return {}
 
 
 @functools.lru_cache(maxsize=None)
@@ -261,9 +256,6 @@ class Grid:
         if self.comoving:  # the grid's rows move with the flow
             x = np.mod(x + SCENES[self.case.scene].velocity(self.case, y) * t, self.period)
         return x, y
-
-    def counters(self):
-        return {}
 
 
 def _result(case, scene, problem, states, attrs):
