@@ -100,7 +100,7 @@ def test_second_process_loads_numba_cache():
         "import json, sphstudy\n"
         "from sphstudy import integrators, neighbours\n"
         "sphstudy.run_case(sphstudy.Case(n=11, t_end=1.0))\n"
-        "funcs = [integrators._euler, neighbours._bin, neighbours._search]\n"
+        "funcs = [integrators._euler, neighbours.bin_points, neighbours._search]\n"
         "print(json.dumps([[sum(f.stats.cache_hits.values()), sum(f.stats.cache_misses.values())]"
         " for f in funcs]))\n"
     )

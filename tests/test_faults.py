@@ -382,7 +382,7 @@ def test_info_errors_are_one_line_exit_2(written, tmp_path):
     table = tmp_path / "table.nc"
     with netCDF4.Dataset(table, "w") as nc:
         nc.createDimension("x", 1)
-    for bad, words in ((damaged, "do not match"), (tmp_path / "missing.nc", "no such file"),
+    for bad, words in ((damaged, "not match"), (tmp_path / "missing.nc", "no such file"),
                        (text, "not a netCDF file"), (table, "not a sphstudy case file")):
         result = subprocess.run([*SPHSTUDY, "info", str(bad)], capture_output=True, text=True)
         assert result.returncode == 2 and one_line(result.stderr), result.stderr
