@@ -44,6 +44,9 @@ def recorded(name):
     with contextlib.redirect_stdout(_Tee(sys.stdout, captured)):
         yield
     MEASURED.mkdir(parents=True, exist_ok=True)
-    command = " ".join(["python", *sys.argv])
+    script = Path(sys.argv[0]).resolve()
+    root = MEASURED.parents[1]
+    shown = script.relative_to(root) if script.is_relative_to(root) else script
+    command = " ".join(["python", str(shown), *sys.argv[1:]])  # as run from the repository's root
     (MEASURED / f"{name}.md").write_text(
         f"# {name}\n\nWritten by `{command}`: {provenance()}.\n\n```\n{captured.getvalue()}```\n")
