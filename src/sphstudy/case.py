@@ -211,10 +211,7 @@ class Case:
         """A case name longer than MAX_NAME_BYTES cannot be a file name: refused, naming the
         parameters that make it long. (A hash of the long part would shorten it, but then a name no
         longer says its case: ``names.case_from_name``, which batches and Snakemake rely on, could not
-        read it back.) The default case of each scene, built by ``changes``, is short."""
-        if all(getattr(self, name) == (default_times(self.t_end) if name == "times" else declared.default)
-               for name, declared in PARAMETERS.items() if name != "scene"):
-            return
+        read it back.)"""
         size = len(self.name().encode())
         if size > MAX_NAME_BYTES:
             items = sorted(((len(name_item(name, value).encode()), name)
