@@ -19,6 +19,7 @@ import pandas as pd  # noqa: E402
 from . import lattice_factor as factor  # noqa: E402
 from .case import Case  # noqa: E402
 from .names import case_from_name  # noqa: E402
+from .scenes import SCENES  # noqa: E402
 from .figures import FIGURES, check_figures, figure_files  # noqa: E402
 from .table import (ACCURATE_BELOW, HAS_OUTPUT, OUTCOME_COLUMNS, OVERSHOOT_ABOVE, TIMINGS,  # noqa: E402
                     case_axes, final_rows, grid_axes, outcome, read_named_case)
@@ -47,8 +48,6 @@ ISOTHERMS = np.arange(10.0, 100.0, 10.0)  # degree_Celsius
 # NEAR_OPTIMUM in h/dx of each line's grid optimum, rounded up to 1, 2 or 5 times a power of ten.
 SYMLOG_LINEAR = 1.0
 NEAR_OPTIMUM = 0.1
-# The scene the paper solved: its h_opt = 1.28 is drawn on Fig. 3 of that scene only.
-PAPER_SCENE = "plate"
 SYMLOG_TICKS = [sign * v for v in (0.5, 1, 2, 4, 8, 16, 32, 64) for sign in (-1, 1)] + [0.0]
 DPI = 130
 # speed_vs_error labels at most this many points (of the Pareto front) by their h/dx.
@@ -108,7 +107,8 @@ def fig3_error_vs_h(table, paths, refined=None):
     t = float(table.time[-1])
     crossings_found = _refined_crossings(refined)
     scenes = table.scene.values if "scene" in table.dims else [table.attrs.get("scene", Case().scene)]
-    paper_scene = PAPER_SCENE in [str(scene) for scene in np.ravel(scenes)]
+    # The paper's h_opt = 1.28 is drawn on Fig. 3 of the scene it solved only (``Scene.paper``).
+    paper_scene = any(SCENES[str(scene)].paper for scene in np.ravel(scenes) if str(scene) in SCENES)
     ghosts = list(table.ghost.values) if "ghost" in table.dims else [bool(table.attrs["ghost"])]
     fig, axes = plt.subplots(1, len(ghosts), figsize=(5.2 * len(ghosts) + 1, 5.4), sharex=True,
                              sharey=True, squeeze=False, layout="constrained")
@@ -153,7 +153,7 @@ def fig3_error_vs_h(table, paths, refined=None):
     handles, labels = ax.get_legend_handles_labels()
     if paper_scene:
         handles.append(plt.Line2D([], [], color="k", ls="--", lw=1))
-        labels.append(f"paper's optimum h/dx = {PAPER_H_OPT} ({PAPER_SCENE})")
+        labels.append(f"paper's optimum h/dx = {PAPER_H_OPT} (its scene)")
     handles += [plt.Line2D([], [], ls="none", marker="o", ms=8, mfc="none", mec="0.3", mew=1.4),
                 plt.Line2D([], [], ls="none", marker="D", ms=6, mfc="none", mec="0.3", mew=1.4)]
     labels += ["grid optimum (smallest |error|)", "zero crossing (interpolated)"]

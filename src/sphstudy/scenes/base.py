@@ -23,6 +23,7 @@ class Scene:
     name = ""
     uses = ()  # Case parameters this scene reads, beyond those every scene reads
     moving = False  # whether its material moves (the solver then rebuilds as it goes)
+    paper = False  # whether it is the benchmark the paper solved (Fig. 3 draws its h_opt)
 
     def spacing(self, case):
         """Particle spacing dx (cm): the width over n - 1."""

@@ -64,6 +64,7 @@ class Plate(Rectangle):
 
     name = "plate"
     uses = ("L", "H", "Tb")
+    paper = True
 
     def walls(self, case):
         return [dirichlet(case.Tb)] * 4
