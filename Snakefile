@@ -120,12 +120,14 @@ for name, cases in BATCHES.items():
             f"{BENCHMARKS}/batches/{name}.tsv"
         params:
             version=sphstudy.__version__,
+            # allow_large is in no file name: the batch is told when a case of it allows it
+            large="--allow-large" if any(case.allow_large for case in cases) else "",
         threads: BATCH_THREADS
         resources:
             # minutes and MB for a cluster's scheduler, from the cost model with a wide margin
             runtime=max(10, round(3 * sum(map(cost.estimated_seconds, cases)) / 60)),
         shell:
-            f"{SPHSTUDY} batch --jobs {{threads}} {{output}} > {{log}} 2>&1"
+            f"{SPHSTUDY} batch --jobs {{threads}} {{params.large}} {{output}} > {{log}} 2>&1"
 
 
 # A case file that no batch of this config makes stops the planning with a hint on how to make it,

@@ -196,10 +196,10 @@ def test_an_interrupted_batch_says_which_files_it_wrote(tmp_path, monkeypatch, c
     paths = [tmp_path / f"{case.name()}.nc" for case in cases_]
     real = batch._solve_and_write
 
-    def interrupt_second(path, threads):
+    def interrupt_second(path, threads, allow_large):
         if Path(path).stem == cases_[1].name():
             raise KeyboardInterrupt
-        return real(path, threads)
+        return real(path, threads, allow_large)
 
     monkeypatch.setattr(batch, "_solve_and_write", interrupt_second)
     with pytest.raises(KeyboardInterrupt) as caught:
@@ -242,3 +242,14 @@ def test_warming_waits_for_another_process_warming(tmp_path):
     assert process.returncode == 0 and "1 kind(s) of case compiled or loaded" in out
     waited = float(out.split("waited ")[1].split(" s")[0])
     assert waited >= 1.5, out
+
+
+def test_a_batch_refuses_a_case_too_large_for_its_machine_unless_told_to_allow_it(tmp_path):
+    """allow_large is in no file name: without --allow-large a batch refuses (a failure record, no
+    allocation) a case over the memory of the machine it runs on."""
+    import xarray as xr
+
+    path = tmp_path / f"{Case(n=20000, t_end=0.5).name()}.nc"
+    assert batch.run([path], log=open(tmp_path / "log", "w")) == 0
+    with xr.open_dataset(path) as refused:
+        assert refused.attrs["status"] == "refused" and "allow_large" in refused.attrs["reason"]

@@ -418,10 +418,10 @@ if os.environ.get("SPHSTUDY_TEST_FAIL"):  # the case to fail, by name, with an u
     import pathlib
     from sphstudy import batch
     real = batch._solve_and_write
-    def _fail(path, threads):
+    def _fail(path, threads, allow_large):
         if pathlib.Path(path).stem == os.environ["SPHSTUDY_TEST_FAIL"]:
             raise RuntimeError("pretend a bug")
-        return real(path, threads)
+        return real(path, threads, allow_large)
     batch._solve_and_write = _fail
 '''
 

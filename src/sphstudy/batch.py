@@ -75,7 +75,7 @@ def not_in_study(stem, study_name, folder):
                     f"config (or pass another with --configfile), or run it alone: {command}")
 
 
-def _solve_and_write(path, threads):
+def _solve_and_write(path, threads, allow_large):
     """Run the case that ``path`` names and write it there (a failure record if it is refused or
     unstable); one line of text for the batch's log."""
     import numba
@@ -83,7 +83,7 @@ def _solve_and_write(path, threads):
     from .io import write_case
     from .solver import RunFailure, solve
 
-    case = case_from_name(Path(path).stem, allow_large=True)
+    case = case_from_name(Path(path).stem, allow_large=allow_large)
     numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
     try:
         data = solve(case)
@@ -140,11 +140,13 @@ def warm(cases, log=sys.stdout):
           f"loaded (waited {waited:.1f} s for the lock)", file=log, flush=True)
 
 
-def run(paths, jobs=1, log=sys.stdout):
+def run(paths, jobs=1, log=sys.stdout, allow_large=False):
     """Solve the cases named by the files ``paths`` and write each to its path, one line per case
-    to ``log`` as each ends. The size guard (``allow_large``) is the config's: a study refuses a
-    case too large for the machine when it is read, so a batch runs what its files name. With ``jobs`` > 1 the cases run in that many joblib worker processes
-    (one numba thread each), otherwise one after another on ``jobs`` threads. A case that fails
+    to ``log`` as each ends. ``allow_large`` is not in a name, so the batch is told it (the
+    Snakefile: when a case of the batch allows it); without it a case too large for the machine
+    the batch runs on is refused there, with a failure record. With ``jobs`` > 1 the cases run in
+    that many joblib worker processes (one numba thread each), otherwise one after another on
+    ``jobs`` threads. A case that fails
     with an error other than a refusal or instability is reported and the batch goes on; returns
     the number of such cases."""
     paths = [str(path) for path in paths]
@@ -152,16 +154,16 @@ def run(paths, jobs=1, log=sys.stdout):
         if Path(path).suffix != ".nc":
             raise CaseError(f"{path}: a case file's name is <case name>.nc (netCDF), e.g. "
                             "plate_n41_h1.28_ghost1.nc")
-        case_from_name(Path(path).stem, allow_large=True)
-    warm([case_from_name(Path(path).stem, allow_large=True) for path in paths], log)
+        case_from_name(Path(path).stem, allow_large=allow_large)
+    warm([case_from_name(Path(path).stem, allow_large=allow_large) for path in paths], log)
     start = time.perf_counter()
     if jobs > 1 and len(paths) > 1:
         from joblib import Parallel, delayed
 
         workers = Parallel(n_jobs=min(jobs, len(paths)), return_as="generator_unordered")
-        lines = workers(delayed(_guarded)(path, 1) for path in paths)
+        lines = workers(delayed(_guarded)(path, 1, allow_large) for path in paths)
     else:
-        lines = (_guarded(path, jobs) for path in paths)
+        lines = (_guarded(path, jobs, allow_large) for path in paths)
     failed, written = 0, set()
     try:
         for k, (ok, line, path) in enumerate(lines, start=1):
@@ -185,11 +187,11 @@ def interrupted_outcome(paths, written):
             f"{', '.join(missing)}")
 
 
-def _guarded(path, threads):
+def _guarded(path, threads, allow_large):
     """(True, line, path) of ``_solve_and_write``, or (False, the error, path) for an unexpected failure, so
     that one case's bug or memory error does not stop the rest of its batch."""
     try:
-        return True, _solve_and_write(path, threads), path
+        return True, _solve_and_write(path, threads, allow_large), path
     except Exception as error:  # noqa: BLE001  (reported, counted, and the job then fails)
         return False, f"{Path(path).stem}: FAILED: {type(error).__name__}: {error}", path
 
@@ -201,6 +203,8 @@ def add_command(sub):
                         "<case name>.nc (the name says the case, e.g. plate_n41_h1.28_ghost1.nc)")
     parser.add_argument("--jobs", type=int, default=1, help="cores: above 1, cases run in that many "
                         "worker processes (default: 1, one after another)")
+    parser.add_argument("--allow-large", action="store_true", help="run cases over this machine's "
+                        "memory or the step limit (the config's allow_large; not in a file name)")
     parser.set_defaults(handler=_command)
 
 
@@ -208,7 +212,7 @@ def _command(args):
     if args.jobs < 1:
         print(f"sphstudy batch: --jobs {args.jobs}: must be a whole number >= 1", file=sys.stderr)
         return 2
-    failed = run(args.files, args.jobs)
+    failed = run(args.files, args.jobs, allow_large=args.allow_large)
     if failed:
         print(f"sphstudy batch: {failed} of {len(args.files)} cases failed (see above)",
               file=sys.stderr)
