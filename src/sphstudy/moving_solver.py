@@ -213,7 +213,7 @@ class Grid:
     the grid sheared with the flow (pure anisotropic diffusion: ``advection.comoving_rhs``)."""
 
     def __init__(self, case, scene):
-        self.case, self.nx = case, scene.columns(case)
+        self.case, self.scene, self.nx = case, scene, scene.columns(case)
         ny = case.n
         x = np.tile(np.arange(self.nx) * case.dx, ny)
         y = np.repeat(np.arange(ny) * case.dx, self.nx)
@@ -254,14 +254,14 @@ class Grid:
         y = self.row * self.case.dx
         x = self.column * self.case.dx
         if self.comoving:  # the grid's rows move with the flow
-            x = np.mod(x + SCENES[self.case.scene].velocity(self.case, y) * t, self.period)
+            x = np.mod(x + self.scene.velocity(self.case, y) * t, self.period)
         return x, y
 
 
 def _result(case, scene, problem, states, attrs):
     """Fields on (time, y, x) over the plates' lattice (the walls at Tb), errors over the evolving
     unknowns at their own positions, attributes."""
-    nx = scene.columns(case)
+    nx, period = scene.columns(case), scene.extent(case)[0]
     shape = (len(case.times), case.n, nx)
     T = np.full(shape, float(scene.held_temperature(case)))
     T_exact, px = np.empty(shape), np.empty(shape)
@@ -275,7 +275,7 @@ def _result(case, scene, problem, states, attrs):
         T_exact[k, problem.row, column] = exact
         px[k, problem.row, column] = x
         for wall in (0, case.n - 1):  # the plates' rows move rigidly: at their own positions
-            shift = np.mod(wall_x + scene.velocity(case, wall * case.dx) * t, scene.extent(case)[0])
+            shift = np.mod(wall_x + scene.velocity(case, wall * case.dx) * t, period)
             wall_column = np.mod(np.floor(shift / case.dx + 0.5).astype(np.int64), nx)
             px[k, wall, wall_column] = shift
             T_exact[k, wall, wall_column] = scene.exact(case, shift, np.full(nx, wall * case.dx), t)
