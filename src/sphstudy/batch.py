@@ -18,11 +18,13 @@ import re
 import shlex
 import sys
 import time
+from functools import partial
 from pathlib import Path
 
-from .cost import estimated_seconds
+from .cost import estimated_seconds, threads_for
 from .names import case_from_name, cli_args
 from .parameters import CaseError
+from .workers import in_processes
 
 # Default estimated work per batch (s): several process start-ups' worth, so start-up stays a
 # small part of a batch, while a default study still has a batch for each of two cores.
@@ -75,16 +77,16 @@ def not_in_study(stem, study_name, folder):
                     f"config (or pass another with --configfile), or run it alone: {command}")
 
 
-def _solve_and_write(path, threads, allow_large):
-    """Run the case that ``path`` names and write it there (a failure record if it is refused or
-    unstable); one line of text for the batch's log."""
+def _solve_and_write(path, cores, allow_large):
+    """Run the case that ``path`` names on numba threads for ``cores`` (``cost.threads_for``) and
+    write it there (a failure record if it is refused or unstable); one line for the batch's log."""
     import numba
 
     from .io import write_case
     from .solver import RunFailure, solve
 
     case = case_from_name(Path(path).stem, allow_large=allow_large)
-    numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+    numba.set_num_threads(min(threads_for(case, cores), numba.config.NUMBA_NUM_THREADS))
     try:
         data = solve(case)
     except RunFailure as failure:
@@ -144,11 +146,11 @@ def run(paths, jobs=1, log=sys.stdout, allow_large=False):
     """Solve the cases named by the files ``paths`` and write each to its path, one line per case
     to ``log`` as each ends. ``allow_large`` is not in a name, so the batch is told it (the
     Snakefile: when a case of the batch allows it); without it a case too large for the machine
-    the batch runs on is refused there, with a failure record. With ``jobs`` > 1 the cases run in
-    that many joblib worker processes (one numba thread each), otherwise one after another on
-    ``jobs`` threads. A case that fails
-    with an error other than a refusal or instability is reported and the batch goes on; returns
-    the number of such cases."""
+    the batch runs on is refused there, with a failure record. With ``jobs`` > 1 cores the cases
+    run in that many worker processes (``workers``: one numba thread each, ended with the batch),
+    and a batch of one case on threads for its work per step (``cost.threads_for``). A case that
+    fails with an error other than a refusal or instability is reported and the batch goes on;
+    returns the number of such cases."""
     paths = [str(path) for path in paths]
     for path in paths:  # every name is checked before any case runs
         if Path(path).suffix != ".nc":
@@ -158,10 +160,8 @@ def run(paths, jobs=1, log=sys.stdout, allow_large=False):
     warm([case_from_name(Path(path).stem, allow_large=allow_large) for path in paths], log)
     start = time.perf_counter()
     if jobs > 1 and len(paths) > 1:
-        from joblib import Parallel, delayed
-
-        workers = Parallel(n_jobs=min(jobs, len(paths)), return_as="generator_unordered")
-        lines = workers(delayed(_guarded)(path, 1, allow_large) for path in paths)
+        lines = in_processes(partial(_guarded, cores=1, allow_large=allow_large), paths, jobs,
+                             unordered=True)
     else:
         lines = (_guarded(path, jobs, allow_large) for path in paths)
     failed, written = 0, set()
@@ -187,11 +187,11 @@ def interrupted_outcome(paths, written):
             f"{', '.join(missing)}")
 
 
-def _guarded(path, threads, allow_large):
+def _guarded(path, cores, allow_large):
     """(True, line, path) of ``_solve_and_write``, or (False, the error, path) for an unexpected failure, so
     that one case's bug or memory error does not stop the rest of its batch."""
     try:
-        return True, _solve_and_write(path, threads, allow_large), path
+        return True, _solve_and_write(path, cores, allow_large), path
     except Exception as error:  # noqa: BLE001  (reported, counted, and the job then fails)
         return False, f"{Path(path).stem}: FAILED: {type(error).__name__}: {error}", path
 

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from . import batch, refine_optimum
 from .case import PARAMETERS, Case
+from .cost import threads_for, usable_cores
 from .parameters import CaseError, Choice, Flag, Times, cli_option
 from .figures import FIGURES, PAPER_FIGURES
 from .io import (NAME_MAX, TEMP_MARK, BadOutput, CorruptFile, Terminated, catch_termination,  # noqa: F401
@@ -72,9 +73,12 @@ def _flag_given_a_value(command, argv, extra):
 
 
 def _threads(text):
-    """--threads: a whole number >= 1 (numba's thread count; more than it has are capped)."""
+    """--threads: 'auto' (None: ``cost.threads_for`` on this process's cores) or a whole number
+    >= 1 (numba's thread count; more than it has are capped)."""
+    if text == "auto":
+        return None
     if not re.fullmatch(r"\+?\d+", text) or int(text) < 1:
-        raise argparse.ArgumentTypeError(f"{text!r}: must be a whole number >= 1")
+        raise argparse.ArgumentTypeError(f"{text!r}: must be 'auto' or a whole number >= 1")
     return int(text)
 
 
@@ -142,7 +146,8 @@ def _run(args):
     output = args.output if args.output is not None else Path("results") / f"{case.name()}.nc"
     check_output("-o", output)
     output = Path(output)
-    numba.set_num_threads(min(args.threads, numba.config.NUMBA_NUM_THREADS))
+    threads = threads_for(case, usable_cores()) if args.threads is None else args.threads
+    numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
     progress = Progress.for_terminal(args.quiet)
     try:
         data = solve(case, progress)
@@ -388,7 +393,9 @@ def parser():
     run = sub.add_parser("run", help="run one case and write it to a netCDF file")
     _add_case_options(run)
     run.add_argument("-o", "--output", help="netCDF file to write (default: results/<case name>.nc)")
-    run.add_argument("--threads", type=_threads, default=1, help="numba threads (default: 1)")
+    run.add_argument("--threads", type=_threads, default=None, help="numba threads, or 'auto': "
+                     "this machine's cores for a case whose steps are long enough to share, else "
+                     "one (docs/speed.md; default: auto)")
     run.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
     run.add_argument("--record-failure", action="store_true",
                      help="if the case is refused or unstable, write a failure record (status "

@@ -31,6 +31,10 @@ _FIXED_SECONDS = 0.02  # per case: file write, series set-up
 _PER_PARTICLE_SECONDS = 2e-5  # build, eigenvalues, exact series, errors
 _PER_UPDATE_SECONDS = 2.5e-10  # one particle-neighbour product term of one right-hand side
 _ACCURATE_SEARCH_PER_PARTICLE = 3e-4  # dt = 'accurate': expm_multiply's reference and candidates
+# A case's steps are shared among numba's threads only from this estimated time per step on
+# (docs/measured/threads.md): on cores shared with other work a shorter step loses a scheduler
+# time slice at many of its barriers, and runs slower on two threads than on one.
+THREADED_STEP_SECONDS = 5e-3
 # Steps assumed for dt = 'accurate' in the seconds estimate: a tenth of the output interval.
 _ACCURATE_STEPS_PER_OUTPUT_UNIT = 10
 
@@ -81,6 +85,14 @@ def check_steps(case):
                         f"over {MAX_STEPS:.3g}; set {setting('allow_large', True)} to run it anyway")
 
 
+def usable_cores():
+    """The cores this process may run on (its CPU affinity where the system says, else all)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
 def physical_memory():
     """This machine's memory (bytes)."""
     return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
@@ -99,14 +111,25 @@ def memory_refusal(case):
             "it anyway")
 
 
+def step_seconds(case):
+    """Rough time (s) of one step of ``case`` on one thread: one product term per particle and
+    neighbour for each right-hand side the integrator evaluates."""
+    updates = (particle_count_estimate(case) * (neighbours_estimate(case) + 1.0)
+               * INTEGRATORS[case.integrator].rhs_per_step)
+    return _PER_UPDATE_SECONDS * updates
+
+
+def threads_for(case, cores):
+    """numba threads for ``case`` given ``cores``: all of them only when a step is estimated to
+    take THREADED_STEP_SECONDS or more, otherwise one (cases in parallel are the better unit)."""
+    return cores if step_seconds(case) >= THREADED_STEP_SECONDS else 1
+
+
 def estimated_seconds(case):
-    """Rough wall time (s) of ``case`` in a warm process: fixed costs plus stepping, where a step
-    costs one product term per particle and neighbour for each right-hand side it evaluates."""
+    """Rough wall time (s) of ``case`` in a warm process: fixed costs plus its steps."""
     particles = particle_count_estimate(case)
-    neighbours = neighbours_estimate(case)
     steps = steps_estimate(case)[0]
     if case.dt_rule == "accurate":
         steps = case.t_end * _ACCURATE_STEPS_PER_OUTPUT_UNIT / case.output_step_unit
-    updates = steps * particles * (neighbours + 1.0) * INTEGRATORS[case.integrator].rhs_per_step
     search = _ACCURATE_SEARCH_PER_PARTICLE * particles if case.dt_rule == "accurate" else 0.0
-    return _FIXED_SECONDS + _PER_PARTICLE_SECONDS * particles + _PER_UPDATE_SECONDS * updates + search
+    return _FIXED_SECONDS + _PER_PARTICLE_SECONDS * particles + steps * step_seconds(case) + search

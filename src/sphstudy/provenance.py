@@ -60,8 +60,12 @@ def build_commit(package=Path(__file__).parent):
 
 
 def run_metadata():
-    """Host and UTC creation time: where and when a result was made."""
+    """Host, UTC creation time and numba's thread count: where, when and how a result was made
+    (its timings depend on the threads)."""
+    import numba
+
     return {
         "host_machine": f"{platform.node()} ({platform.machine()}, {platform.processor() or 'cpu'})",
         "date_created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "numba_threads": numba.get_num_threads(),
     }

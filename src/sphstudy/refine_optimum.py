@@ -14,10 +14,13 @@ Both stop once h/dx is known to ``xtol`` (default 1e-4).
 """
 import math
 import sys
+from functools import partial
 
 import numpy as np
 
+from .cost import threads_for
 from .names import case_from_name
+from .workers import in_processes
 
 # h/dx tolerance of the root finder and the minimiser.
 XTOL = 1e-4
@@ -108,8 +111,12 @@ def tasks(table):
     return found
 
 
-def _run(task, xtol):
+def _run(task, xtol, cores):
+    """One search (a row), on numba threads for ``cores`` (``cost.threads_for``)."""
+    import numba
+
     where, template, (kind, low, high) = task
+    numba.set_num_threads(min(threads_for(template, cores), numba.config.NUMBA_NUM_THREADS))
     search = zero_crossing if kind == "crossing" else max_error_minimum
     return {**{k: (v.item() if isinstance(v, np.generic) else v) for k, v in where.items()},
             **search(template, float(low), float(high), xtol), "time": template.t_end, "xtol": xtol}
@@ -117,16 +124,15 @@ def _run(task, xtol):
 
 def optimise(table, xtol=XTOL, jobs=1):
     """Every refined zero crossing and max-error minimum of a study table (see the module doc), one
-    row each: the other axes, then ``COLUMNS``; the searches run in ``jobs`` processes."""
+    row each: the other axes, then ``COLUMNS``; the searches run in ``jobs`` processes (one
+    numba thread each; a single search on threads for its work per step)."""
     import pandas as pd  # here: the sphstudy command imports this module, a run needs no pandas
 
     found = tasks(table)
     if jobs > 1 and len(found) > 1:
-        from joblib import Parallel, delayed
-
-        rows = Parallel(n_jobs=min(jobs, len(found)))(delayed(_run)(task, xtol) for task in found)
+        rows = list(in_processes(partial(_run, xtol=xtol, cores=1), found, jobs))
     else:
-        rows = [_run(task, xtol) for task in found]
+        rows = [_run(task, xtol, jobs) for task in found]
     others = [d for d in table.case.dims if d != "h_over_dx"]
     frame = pd.DataFrame(rows, columns=[*others, *COLUMNS])
     return frame.sort_values([*others, "kind", "h_over_dx"], kind="stable").reset_index(drop=True)
