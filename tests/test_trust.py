@@ -227,12 +227,37 @@ def test_tiny_nonzero_temperatures_are_refused(name, value):
 @pytest.mark.parametrize("kernel", sorted(KERNELS))
 def test_the_consistent_laplacian_needs_the_diagonal_neighbours(kernel):
     reach = math.sqrt(2.0) / KERNELS[kernel].support_factor  # the diagonal neighbour at sqrt(2) dx
-    low = max(reach, 1.0 / KERNELS[kernel].support_factor)
-    with pytest.raises(CaseError) as caught:
-        Case(laplacian="consistent", kernel=kernel, h_over_dx=reach)
-    _one_line(str(caught.value), "h_over_dx", "consistent")
-    Case(laplacian="consistent", kernel=kernel, h_over_dx=low * (1 + 1e-9))
+    for h_over_dx in (reach, reach * (1 + 1e-9)):  # out of reach, then in reach with a weight ~0
+        with pytest.raises(CaseError) as caught:
+            Case(laplacian="consistent", kernel=kernel, h_over_dx=h_over_dx)
+        _one_line(str(caught.value), "h_over_dx", "consistent")
+    Case(laplacian="consistent", kernel=kernel, h_over_dx=reach * 1.01)
     Case(laplacian="brookshaw", kernel=kernel, h_over_dx=reach * 1.001)
+
+
+@pytest.mark.parametrize("ghost", [True, False])
+@pytest.mark.parametrize("kernel", sorted(KERNELS))
+def test_planning_refuses_the_consistent_fits_the_run_would(kernel, ghost, monkeypatch):
+    # Just above the reach the fit is ill conditioned for a while (each kernel for another while):
+    # a case is refused when it is made exactly where building its operator would refuse it.
+    from sphstudy.solver import build
+
+    def verdict(make):
+        try:
+            make()
+        except CaseError:
+            return False
+        return True
+
+    reach = math.sqrt(2.0) / KERNELS[kernel].support_factor
+    settings = [dict(n=11, laplacian="consistent", kernel=kernel, ghost=ghost, h_over_dx=reach + above)
+                for above in (1e-6, 1e-5, 1e-4, 3e-4, 6e-4, 1e-3, 3e-3, 1e-2)]
+    planned = [verdict(lambda: Case(**setting)) for setting in settings]
+    monkeypatch.setattr(Case, "_check_consistent_reach", lambda self: None)  # the run's verdict alone
+    ran = [verdict(lambda: build(Case(**setting))) for setting in settings]
+    verdicts = list(zip(planned, ran))
+    assert all(planned == ran for planned, ran in verdicts), verdicts
+    assert {ran for _, ran in verdicts} == {False, True}  # both sides of the edge were tried
 
 
 def test_empty_output_times_are_one_line():

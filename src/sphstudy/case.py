@@ -14,6 +14,7 @@ import numpy as np
 
 from . import cost
 from .advection import ADVECTION
+from .consistent import fits_on_lattice
 from .integrators import INTEGRATORS, implicit_integrators
 from .io import TEMP_SUFFIX_BYTES
 from .kernels import KERNELS
@@ -194,18 +195,22 @@ class Case:
     def _check_consistent_reach(self):
         """The consistent Laplacian fits five derivatives: on the lattice the kernel must reach the
         diagonal neighbours at sqrt(2) dx, so h/dx > sqrt(2) / support factor (consistent.py: 1/sqrt(2)
-        for the cubic spline and Wendland C2). That is necessary, not sufficient: a fit whose moment
-        matrix is ill conditioned (the quintic just above its bound, where its weight is ~1e-12;
-        jittered particles; a smaller h at the walls) is still refused when the case runs."""
+        for the cubic spline and Wendland C2), and a little more, for their weight to condition
+        the fit (``consistent.fits_on_lattice``, the run's own test on an interior particle).
+        Jittered particles and a smaller h at the walls are still checked when the case runs."""
         if self.method != "sph" or self.laplacian != "consistent":
             return
-        factor = KERNELS[self.kernel].support_factor
-        low = math.sqrt(2.0) / factor
+        kernel = KERNELS[self.kernel]
+        low = math.sqrt(2.0) / kernel.support_factor
+        start = (f"<<h_over_dx>> = {self.h_over_dx!r} with <<laplacian=consistent>> and "
+                 f"{setting('kernel', self.kernel)} must exceed sqrt(2) / {kernel.support_factor:g} = "
+                 f"{low:.4g}")
         if not self.h_over_dx > low:
-            raise CaseError(
-                f"<<h_over_dx>> = {self.h_over_dx!r} with <<laplacian=consistent>> and "
-                f"{setting('kernel', self.kernel)} must exceed sqrt(2) / {factor:g} = {low:.4g}: below it "
-                "the kernel does not reach the diagonal neighbours and the fit's moment matrix is singular")
+            raise CaseError(f"{start}: below it the kernel does not reach the diagonal neighbours "
+                            "and the fit's moment matrix is singular")
+        if not fits_on_lattice(kernel, self.h_over_dx):
+            raise CaseError(f"{start} by enough for the diagonal neighbours' weight to condition the "
+                            "fit's moment matrix; take a larger h_over_dx")
 
     def _check_name_length(self):
         """A case name longer than MAX_NAME_BYTES cannot be a file name: refused, naming the

@@ -37,6 +37,21 @@ def moment_matrices(qi, P, weight, count):
     return M.reshape(count, 5, 5)
 
 
+def fits_on_lattice(kernel, h_over_dx):
+    """Whether an interior particle of a square lattice (spacing 1, h = ``h_over_dx``) has a moment
+    matrix conditioned well enough to fit (the test ``pair_weights`` makes): a case's planning
+    check, without building it. Near the bound sqrt(2) / support factor the weight of the
+    diagonal neighbours is tiny and the matrix ill conditioned although they are in reach."""
+    reach = int(kernel.support_factor * h_over_dx) + 1
+    x, y = np.meshgrid(np.arange(-reach, reach + 1.0), np.arange(-reach, reach + 1.0))
+    r = np.hypot(x, y).ravel()
+    near = (r > 0) & (r < kernel.support_factor * h_over_dx)
+    P = basis(x.ravel()[near] / h_over_dx, y.ravel()[near] / h_over_dx)
+    M = moment_matrices(np.zeros(near.sum(), int), P, kernel.value(r[near], h_over_dx), 1)
+    eigenvalues = np.linalg.eigvalsh(M)[0]
+    return bool(eigenvalues[0] > _SMALLEST_RCOND * eigenvalues[-1])
+
+
 def pair_weights(qi, rx, ry, r, kernel, h, volume, alpha):
     """Pair weights K_qp (s^-1) of the consistent Laplacian in ``operator.fold``'s form
     f_q = sum_p K_qp (T_q - T_p), for the pairs of ``operator.sph_pairs`` (r = x_q - x_p).
