@@ -270,6 +270,44 @@ def test_disk_full_is_one_line_and_leaves_nothing(tmp_path):
         subprocess.run(["umount", str(disk)], check=True)
 
 
+# --- numba's cache --------------------------------------------------------------------------------
+
+def _run_with_cache(cache, out, prelude=""):
+    """``sphstudy run`` of a small case with numba's cache in ``cache``, after ``prelude`` (code)."""
+    script = f"{prelude}\nimport sys\nfrom sphstudy.cli import main\nsys.exit(main(sys.argv[1:]))"
+    return subprocess.run([sys.executable, "-c", script, "run", "--n", "5", "--t-end", "0.2", "-q",
+                           "-o", str(out)], capture_output=True, text=True,
+                          env={**os.environ, "NUMBA_CACHE_DIR": str(cache)})
+
+
+@pytest.mark.slow
+def test_a_damaged_numba_cache_is_compiled_afresh_and_said(tmp_path):
+    cache = tmp_path / "cache"
+    assert _run_with_cache(cache, tmp_path / "first.nc").returncode == 0
+    files = sorted(cache.rglob("*.nb[ic]"))
+    assert files
+    for k, path in enumerate(files):  # garbage, empty and truncated files
+        content = path.read_bytes()
+        path.write_bytes([b"garbage\n", b"", content[: len(content) // 2]][k % 3])
+    again = _run_with_cache(cache, tmp_path / "again.nc")
+    assert again.returncode == 0 and one_line(again.stderr), again.stderr
+    assert "could not be read" in again.stderr and "compiling afresh" in again.stderr
+    with netCDF4.Dataset(tmp_path / "first.nc") as first, netCDF4.Dataset(tmp_path / "again.nc") as second:
+        assert fields_digest(first) == fields_digest(second)
+    third = _run_with_cache(cache, tmp_path / "third.nc")  # the cache was written afresh
+    assert third.returncode == 0 and third.stderr == ""
+
+
+def test_a_numba_cache_that_cannot_be_written_is_one_line(tmp_path):
+    full = ("import errno\nfrom numba.core import caching\n"
+            "def full(self, *args): raise OSError(errno.ENOSPC, 'No space left on device')\n"
+            "caching.IndexDataCacheFile._save_index = full")
+    result = _run_with_cache(tmp_path / "cache", tmp_path / "case.nc", prelude=full)
+    assert result.returncode == CANNOT_WRITE and one_line(result.stderr), result.stderr
+    assert "numba's cache" in result.stderr and "No space left" in result.stderr
+    assert "NUMBA_CACHE_DIR" in result.stderr and not (tmp_path / "case.nc").exists()
+
+
 # --- file modes -----------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("umask, mode", [(0o022, 0o644), (0o077, 0o600)])

@@ -17,6 +17,7 @@ from pathlib import Path
 from . import batch, refine_optimum
 from .case import PARAMETERS, Case
 from .cost import threads_for, usable_cores
+from .jit_cache import CacheUnwritable
 from .parameters import CaseError, Choice, Flag, Times, cli_option
 from .figures import FIGURES, PAPER_FIGURES
 from .io import (NAME_MAX, TEMP_MARK, BadOutput, CorruptFile, Terminated, catch_termination,  # noqa: F401
@@ -425,7 +426,7 @@ def main(argv=None):
     except (BadOutput, CorruptFile) as error:
         print(f"sphstudy {args.command}: {error}", file=sys.stderr)
         return 2
-    except CannotWrite as error:
+    except (CannotWrite, CacheUnwritable) as error:
         print(f"sphstudy {args.command}: {error}", file=sys.stderr)
         return CANNOT_WRITE
     except (KeyboardInterrupt, Terminated) as stop:

@@ -3,12 +3,16 @@
 numba invalidates a cached function only when its own file changes, not when a jitted function it
 calls (in another module) does: after an edit of ``spmv.py`` the integrators would load stale code.
 Keying the folder on all jitted sources makes any edit start a fresh cache. Imported before them.
+A cache numba cannot read is removed and compiled afresh (``recovering``).
 """
+import functools
 import hashlib
 import os
+import sys
 from pathlib import Path
 
 import numba
+from numba.core import caching
 
 JITTED_MODULES = ("neighbours.py", "spmv.py", "integrators.py", "advection.py", "moving.py")
 
@@ -22,3 +26,45 @@ def cache_dir(package=Path(__file__).parent):
 
 
 numba.config.CACHE_DIR = str(cache_dir())
+
+
+class CacheUnwritable(OSError):
+    """numba could not write its cache (a full or read-only folder); the message says where."""
+
+
+def _from_the_cache(error):
+    """Whether ``error`` was raised while numba read or wrote its cache files."""
+    frame = error.__traceback__
+    while frame is not None:
+        if frame.tb_frame.f_code.co_filename == caching.__file__:
+            return True
+        frame = frame.tb_next
+    return False
+
+
+def recovering(function):
+    """``function``, run again once after its cache files are removed when numba cannot read
+    them (garbage, empty or truncated files: a crash or a full disk while they were written),
+    saying so on stderr; numba then compiles afresh. Only the files go, not the folders, so other
+    processes using the cache miss it and compile (numba's own answer to a file removed under it).
+    A cache numba cannot write is CacheUnwritable, one line naming the folder."""
+
+    @functools.wraps(function)
+    def call(*args, **kwargs):
+        try:
+            return function(*args, **kwargs)
+        except Exception as error:  # noqa: BLE001  (only the cache's own faults are handled)
+            if not _from_the_cache(error):
+                raise
+            if isinstance(error, OSError):
+                raise CacheUnwritable(f"cannot write numba's cache in {cache_dir()}: "
+                                      f"{error.strerror or error}; free space there or set "
+                                      "NUMBA_CACHE_DIR to a writable folder") from error
+            fault = f"{type(error).__name__}: {error}"
+        for path in cache_dir().rglob("*.nb[ic]"):
+            path.unlink(missing_ok=True)
+        print(f"sphstudy: numba's cache in {cache_dir()} could not be read ({fault}); removed its "
+              "files, compiling afresh", file=sys.stderr, flush=True)
+        return function(*args, **kwargs)
+
+    return call

@@ -16,6 +16,7 @@ from . import cost, moving_solver, neighbours, stability
 from .accurate_step import accurate_dt
 from .integrators import implicit_integrators, integrate, warm_up
 from .io import CaseData
+from .jit_cache import recovering
 from .operator import METHODS
 from .outcome import RunFailure, case_attributes, failure_record, provenance
 from .parameters import CaseError
@@ -58,6 +59,7 @@ def run_case(case):
     return solve(case).to_xarray()
 
 
+@recovering
 def solve(case, progress=None):
     """``run_case`` without xarray: the content (``io.CaseData``) that ``write_case`` writes;
     ``progress`` (a ``progress.Progress``) follows the stepping. The attribute ``case_seconds`` is
