@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from sphstudy import Case
+from sphstudy import Case, CaseError
 from sphstudy.lattice_factor import lattice_factor, lattice_factor_error
 from sphstudy.refine_optimum import XTOL, brackets, final_errors, optimise
 
@@ -61,10 +61,18 @@ def test_brackets_skip_failed_cases_and_keep_the_minimum_inside():
                                             ("minimum", 1.1, 1.4)]
 
 
-def test_optimise_needs_an_h_over_dx_axis():
+def test_optimise_needs_an_h_over_dx_axis(tmp_path, capsys, monkeypatch):
+    from sphstudy import table as tables
+    from sphstudy.cli import main
+
     table = study_table().isel(h_over_dx=0, drop=True)
-    with pytest.raises(ValueError, match="h_over_dx axis"):
+    with pytest.raises(CaseError, match="h_over_dx axis.*axes: ghost"):
         optimise(table)
+    monkeypatch.setattr(tables, "load_table", lambda path: table)  # a study table read, without h
+    assert main(["optimise", str(tmp_path / "errors.nc"), "-o", str(tmp_path / "h.csv")]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "h_over_dx axis" in err
+    assert not (tmp_path / "h.csv").exists()
 
 
 def test_the_lattice_factor_predicts_the_error_floor_sign():

@@ -20,6 +20,7 @@ import numpy as np
 
 from .cost import threads_for
 from .names import case_from_name
+from .parameters import CaseError
 from .workers import in_processes
 
 # h/dx tolerance of the root finder and the minimiser.
@@ -96,7 +97,9 @@ def tasks(table):
     """(where, template case, search) for every search of a study table with an h_over_dx axis:
     ``where`` the values of the other axes, the template the case at the bracket's lower end."""
     if "h_over_dx" not in table.dims:
-        raise ValueError("optimise needs a study table with an h_over_dx axis (a grid over h/dx)")
+        axes = ", ".join(d for d in table.case.dims) or "none"
+        raise CaseError(f"optimise needs a study table with an h_over_dx axis (h_over_dx under the "
+                        f"config's grid); this table's axes: {axes}")
     final = table.isel(time=-1)
     others = [d for d in table.case.dims if d != "h_over_dx"]
     h = table.h_over_dx.values
