@@ -51,7 +51,8 @@ def case_seconds(folder):
     sys.path.insert(0, str(ROOT / "src"))
     from sphstudy import load_runs
 
-    runs = load_runs(folder / "results" / "cases").drop_duplicates("case")
+    (cases,) = (folder / "results").glob("*/cases")  # results/<study>/cases
+    runs = load_runs(cases).drop_duplicates("case")
     whole = runs["case_seconds"].sum() if "case_seconds" in runs else float("nan")
     return runs["solve_seconds"].sum(), whole, len(runs)
 

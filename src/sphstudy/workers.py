@@ -22,7 +22,7 @@ def in_processes(function, items, jobs, unordered=False):
     from joblib import Parallel, delayed
 
     items = list(items)
-    parallel = Parallel(n_jobs=min(jobs, len(items)),
+    parallel = Parallel(n_jobs=max(1, min(jobs, len(items))),
                         return_as="generator_unordered" if unordered else "generator")
     return parallel(delayed(_in_worker)(os.getpid(), function, item) for item in items)
 
