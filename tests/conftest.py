@@ -1,10 +1,18 @@
 """Shared fixtures: a folder of tiny case files, completed and failed."""
+import signal
+
 import pytest
 import xarray as xr
 
 from sphstudy import Case, run_case, write_case
 from sphstudy.solver import case_attributes
 from sphstudy.table import TABLE_TITLE
+
+# A suite started in the background by a shell without job control inherits SIGINT ignored, and
+# so would every process a test starts: the tests that stop a run or a study with Ctrl-C need it
+# back. A handler (unlike "ignored") is reset to the default in each process a test starts.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def _tiny(**changes):

@@ -4,7 +4,8 @@ parameters before anything is built.
 The step count is checked when a case is made (it does not depend on the machine); the memory
 against the machine where the case runs (``check_memory``, called by the solver), so a config
 planned on a cluster's login node is not refused for the login node's memory. The seconds group
-cases into batches and size a cluster job's runtime (``batch.plan``, the Snakefile).
+cases into batches and size a cluster job's runtime (``batch.plan``, the Snakefile); the seconds
+of one step choose a case's numba threads (``threads_for``).
 """
 import os
 
