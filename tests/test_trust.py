@@ -129,19 +129,40 @@ def _scene_cases(scene):
         fields["L"] = maybe("L", st.floats(1.0, 100.0))
     if "R" in uses:
         fields["R"] = maybe("R", st.floats(0.1, 100.0))
-    for name in ("Tb", "T_inf"):
+    for name in ("Tb", "T_inf"):  # zero or of a normal size (tiny ones are refused: test 3)
         if name in uses:
-            fields[name] = maybe(name, st.floats(-1e3, 1e3))
+            fields[name] = maybe(name, st.floats(-1e3, 1e3).filter(lambda t: t == 0 or abs(t) > 1e-3))
     for name in ("k", "hc"):
         if name in uses:
             fields[name] = maybe(name, st.floats(0.05, 5.0))
-    if SCENES[scene].moving:  # a spot far from the plates, stepped by a Runge-Kutta record
+    if SCENES[scene].moving:  # a spot far from the plates, stepped by a Runge-Kutta record, on
+        # the lattice with one h (the moving scene refuses jitter and a varying h)
+        fields.update(jitter=st.just(0.0), seed=st.just(PARAMETERS["seed"].default),
+                      h_wall_ratio=st.just(1.0), h_blend=st.just(PARAMETERS["h_blend"].default))
         fields.update(alpha=st.floats(1e-4, 1e-2), integrator=st.sampled_from(["euler", "rk4", "ssp_rk3"]),
                       dt=st.sampled_from([0.01, 0.25, "auto"]), n=st.integers(6, 60),
                       gamma=maybe("gamma", st.floats(0.0, 3.0)), sigma0=maybe("sigma0", st.floats(0.5, 1.5)),
                       c0x=maybe("c0x", st.floats(0.0, 19.0)), c0y=maybe("c0y", st.floats(-3.0, 3.0)),
                       advection=maybe("advection", st.sampled_from(["weno5", "comoving"])))
-    return st.fixed_dictionaries(fields)
+    return st.fixed_dictionaries(fields).map(_only_what_is_used)
+
+
+def _only_what_is_used(drawn):
+    """``drawn`` with the parameters that its other values leave unused back at their defaults
+    (a case refuses them otherwise), so that most draws are cases."""
+    unused = []
+    if drawn.get("method") == "fd":
+        unused += ["h_over_dx", "kernel", "laplacian", "h_wall_ratio", "h_blend", "jitter", "seed"]
+        drawn = {**drawn, "ghost": False}
+    else:
+        unused.append("advection")
+    if drawn.get("dt") != "auto":
+        unused.append("dt_fraction")
+    if drawn.get("h_wall_ratio", 1.0) == 1.0:
+        unused.append("h_blend")
+    if drawn.get("jitter", 0.0) == 0.0:
+        unused.append("seed")
+    return {**drawn, **{name: PARAMETERS[name].default for name in unused if name in drawn}}
 
 
 @pytest.mark.parametrize("scene", sorted(SCENES))
