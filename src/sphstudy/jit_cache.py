@@ -29,7 +29,8 @@ numba.config.CACHE_DIR = str(cache_dir())
 
 
 class CacheUnwritable(OSError):
-    """numba could not write its cache (a full or read-only folder); the message says where."""
+    """numba could not write (or open) its cache: a full or read-only folder; the message says
+    where."""
 
 
 def _from_the_cache(error):
@@ -51,19 +52,20 @@ def recovering(function):
 
     @functools.wraps(function)
     def call(*args, **kwargs):
+        folder = Path(numba.config.CACHE_DIR)  # the folder numba was given at import
         try:
             return function(*args, **kwargs)
         except Exception as error:  # noqa: BLE001  (only the cache's own faults are handled)
             if not _from_the_cache(error):
                 raise
             if isinstance(error, OSError):
-                raise CacheUnwritable(f"cannot write numba's cache in {cache_dir()}: "
+                raise CacheUnwritable(f"cannot use numba's cache in {folder}: "
                                       f"{error.strerror or error}; free space there or set "
                                       "NUMBA_CACHE_DIR to a writable folder") from error
             fault = f"{type(error).__name__}: {error}"
-        for path in cache_dir().rglob("*.nb[ic]"):
+        for path in folder.rglob("*.nb[ic]"):
             path.unlink(missing_ok=True)
-        print(f"sphstudy: numba's cache in {cache_dir()} could not be read ({fault}); removed its "
+        print(f"sphstudy: numba's cache in {folder} could not be read ({fault}); removed its "
               "files, compiling afresh", file=sys.stderr, flush=True)
         return function(*args, **kwargs)
 
