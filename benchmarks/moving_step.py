@@ -50,8 +50,7 @@ def row_stencil(sc, laplacian="brookshaw"):
     the Couette cases take)."""
     held = np.zeros(sc.motion.x0.size)
     held[sc.bottom] = 1.0
-    first = int(sc.row[sc.evolving[0]] - sc.row.min())
-    return mv.ShearedRowsHeat(sc.motion, sc.nx, (first, first + sc.n - 3), held, laplacian, KERNEL,
+    return mv.ShearedRowsHeat(sc.motion, sc.nx, sc.evolving, held, laplacian, KERNEL,
                               H_OVER_DX * sc.dx, sc.volume, 1.0)
 
 

@@ -246,10 +246,16 @@ def test_the_row_stencil_is_the_neighbour_lists_right_hand_side(laplacian, kerne
     held[sc.bottom], held[sc.top] = 1.0, -2.0
     arguments = dict(laplacian=laplacian, kernel=kernel, h=H_SPH, volume=sc.volume, alpha=ALPHA)
     general = mv.MovingHeat(sc.motion, sc.evolving, held, **arguments)
-    rows = (int(sc.row[sc.evolving[0]] - sc.row.min()), int(sc.row[sc.evolving[-1]] - sc.row.min()))
-    stencil = mv.ShearedRowsHeat(sc.motion, sc.nx, rows, held, **arguments)
+    stencil = mv.ShearedRowsHeat(sc.motion, sc.nx, sc.evolving, held, **arguments)
     u = np.random.default_rng(7).uniform(-1.0, 1.0, sc.evolving.size)
     for t in (0.0, 0.37 / GAMMA, 1.0 / GAMMA, 2.71 / GAMMA, 13.3 / GAMMA):
         expected = general(t, u, np.empty(u.size))
         np.testing.assert_allclose(stencil(t, u, np.empty(u.size)), expected, rtol=0,
                                    atol=1e-12 * np.abs(expected).max())
+
+
+def test_the_row_stencil_needs_whole_rows():
+    sc = scene(support=mv.SUPPORT_FACTORS[0] * H_SPH)
+    held = np.zeros(sc.motion.x0.size)
+    with pytest.raises(ValueError, match="whole consecutive rows"):
+        mv.ShearedRowsHeat(sc.motion, sc.nx, sc.evolving[1:], held, h=H_SPH, volume=sc.volume)

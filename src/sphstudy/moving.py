@@ -718,14 +718,16 @@ class ShearedRowsHeat:
     """dT/dt of the evolving particles at time t, as ``MovingHeat``'s, for particles on lattice
     rows that move rigidly (a shear flow's: ``ShearMotion`` with one velocity per row, particles
     numbered row by row, ``nx`` to a row): ``sheared_rows_rhs``, the weights once per row, no
-    neighbour list. The evolving particles must be whole rows, ``rows`` (first, last)."""
+    neighbour list. The ``evolving`` particles must be whole consecutive rows."""
 
-    def __init__(self, motion, nx, rows, held_temperature, laplacian="brookshaw", kernel="cubic_spline",
-                 h=1.0, volume=1.0, alpha=1.0):
+    def __init__(self, motion, nx, evolving, held_temperature, laplacian="brookshaw",
+                 kernel="cubic_spline", h=1.0, volume=1.0, alpha=1.0):
         self.T = np.array(held_temperature, dtype=float).reshape(-1, nx)
         self.u = np.ascontiguousarray(motion.u[::nx], float)
         self.dx = float(motion.Lx / nx)
-        self.first, self.last = rows
+        self.first, self.last = int(evolving[0]) // nx, int(evolving[-1]) // nx
+        if not np.array_equal(evolving, np.arange(self.first * nx, (self.last + 1) * nx)):
+            raise ValueError("the evolving particles are not whole consecutive rows")
         self.laplacian = laplacian
         self.flag = KERNEL_FLAGS[kernel]
         self.h, self.volume, self.alpha = float(h), float(volume), float(alpha)

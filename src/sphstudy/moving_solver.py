@@ -129,8 +129,7 @@ class Lagrangian:
         held = np.full(p.motion.x0.size, float(scene.held_temperature(case)))
         # The channel's rows move rigidly: the weights once per row (tested equal to the Verlet
         # list's right-hand side, moving.MovingHeat, which moving particles off such rows need).
-        first = int(p.row[p.evolving[0]] - p.row.min())
-        self.heat = moving.ShearedRowsHeat(p.motion, p.nx, (first, first + case.n - 3), held, case.laplacian,
+        self.heat = moving.ShearedRowsHeat(p.motion, p.nx, p.evolving, held, case.laplacian,
                                            case.kernel, case.h, p.volume, case.alpha)
         x, y = p.motion.positions(0.0)
         self.u0 = scene.initial(case, x[p.evolving], y[p.evolving])
