@@ -48,7 +48,6 @@ ISOTHERMS = np.arange(10.0, 100.0, 10.0)  # degree_Celsius
 # NEAR_OPTIMUM in h/dx of each line's grid optimum, rounded up to 1, 2 or 5 times a power of ten.
 SYMLOG_LINEAR = 1.0
 NEAR_OPTIMUM = 0.1
-SYMLOG_TICKS = [sign * v for v in (0.5, 1, 2, 4, 8, 16, 32, 64) for sign in (-1, 1)] + [0.0]
 DPI = 130
 # speed_vs_error labels at most this many points (of the Pareto front) by their h/dx.
 MAX_LABELS = 30
@@ -220,7 +219,7 @@ def lattice_factor(table, paths):
     ax.axhline(0.0, color="0.5", lw=0.8)
     ax.set_yscale("symlog", linthresh=SYMLOG_LINEAR)
     low, high = ax.get_ylim()
-    ticks = [v for v in SYMLOG_TICKS if low <= v <= high]
+    ticks = [v for v in _symlog_ticks(SYMLOG_LINEAR) if low <= v <= high]
     ax.set_yticks(ticks, [f"{v:g}" for v in ticks])
     ax.set_ylim(low, high)  # fixed: the right axis' zero is aligned to it
     ax.set_xlabel("smoothing length h / dx")
