@@ -24,7 +24,7 @@ from pathlib import Path
 from .cost import estimated_seconds, threads_for
 from .names import case_from_name, cli_args
 from .parameters import CaseError
-from .workers import in_processes
+from .workers import in_processes, use_threads
 
 # Default estimated work per batch (s): several process start-ups' worth, so start-up stays a
 # small part of a batch, while a default study still has a batch for each of two cores.
@@ -80,13 +80,11 @@ def not_in_study(stem, study_name, folder):
 def _solve_and_write(path, cores, allow_large):
     """Run the case that ``path`` names on numba threads for ``cores`` (``cost.threads_for``) and
     write it there (a failure record if it is refused or unstable); one line for the batch's log."""
-    import numba
-
     from .io import write_case
     from .solver import RunFailure, solve
 
     case = case_from_name(Path(path).stem, allow_large=allow_large)
-    numba.set_num_threads(min(threads_for(case, cores), numba.config.NUMBA_NUM_THREADS))
+    use_threads(threads_for(case, cores))
     try:
         data = solve(case)
     except RunFailure as failure:

@@ -19,6 +19,7 @@ from .case import PARAMETERS, Case
 from .cost import threads_for, usable_cores
 from .jit_cache import CacheUnwritable
 from .parameters import CaseError, Choice, Flag, Times, cli_option
+from .workers import use_threads
 from .figures import FIGURES, PAPER_FIGURES
 from .io import (NAME_MAX, TEMP_MARK, BadOutput, CorruptFile, Terminated, catch_termination,  # noqa: F401
                  check_folder, check_output)
@@ -137,9 +138,7 @@ def summary(data):
 
 
 def _run(args):
-    import numba  # heavy imports only once the input is known to be good
-
-    from .io import write_case
+    from .io import write_case  # heavy imports only once the input is known to be good
     from .progress import Progress
     from .solver import RunFailure, solve
 
@@ -147,8 +146,7 @@ def _run(args):
     output = args.output if args.output is not None else Path("results") / f"{case.name()}.nc"
     check_output("-o", output)
     output = Path(output)
-    threads = threads_for(case, usable_cores()) if args.threads is None else args.threads
-    numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+    use_threads(threads_for(case, usable_cores()) if args.threads is None else args.threads)
     progress = Progress.for_terminal(args.quiet)
     try:
         data = solve(case, progress)

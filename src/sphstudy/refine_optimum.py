@@ -21,7 +21,7 @@ import numpy as np
 from .cost import threads_for
 from .names import case_from_name
 from .parameters import CaseError
-from .workers import in_processes
+from .workers import in_processes, use_threads
 
 # h/dx tolerance of the root finder and the minimiser.
 XTOL = 1e-4
@@ -116,10 +116,8 @@ def tasks(table):
 
 def _run(task, xtol, cores):
     """One search (a row), on numba threads for ``cores`` (``cost.threads_for``)."""
-    import numba
-
     where, template, (kind, low, high) = task
-    numba.set_num_threads(min(threads_for(template, cores), numba.config.NUMBA_NUM_THREADS))
+    use_threads(threads_for(template, cores))
     search = zero_crossing if kind == "crossing" else max_error_minimum
     return {**{k: (v.item() if isinstance(v, np.generic) else v) for k, v in where.items()},
             **search(template, float(low), float(high), xtol), "time": template.t_end, "xtol": xtol}

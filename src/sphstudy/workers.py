@@ -1,4 +1,4 @@
-"""Worker processes that end with the process that started them.
+"""Worker processes that end with the process that started them, and numba's threads.
 
 joblib's worker processes outlive a parent killed by SIGKILL until their task ends (a case of a
 batch, a root search of ``optimise``: up to minutes), computing results nobody will collect. Each
@@ -40,3 +40,10 @@ def _end_with(parent):
     while os.getppid() == parent:
         time.sleep(POLL_SECONDS)
     os._exit(1)
+
+
+def use_threads(count):
+    """Run numba's parallel loops on ``count`` threads, at most as many as numba started with."""
+    import numba
+
+    numba.set_num_threads(min(count, numba.config.NUMBA_NUM_THREADS))
