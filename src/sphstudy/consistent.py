@@ -39,8 +39,8 @@ def moment_matrices(qi, P, weight, count):
 
 def fits_on_lattice(kernel, h_over_dx):
     """Whether an interior particle of a square lattice (spacing 1, h = ``h_over_dx``) has a moment
-    matrix conditioned well enough to fit (the test ``pair_weights`` makes): a case's planning
-    check, without building it. Near the bound sqrt(2) / support factor the weight of the
+    matrix conditioned well enough to fit (``conditioned``, as ``pair_weights`` tests): a case's
+    planning check, without building it. Near the bound sqrt(2) / support factor the weight of the
     diagonal neighbours is tiny and the matrix ill conditioned although they are in reach."""
     reach = int(kernel.support_factor * h_over_dx) + 1
     x, y = np.meshgrid(np.arange(-reach, reach + 1.0), np.arange(-reach, reach + 1.0))
@@ -48,8 +48,14 @@ def fits_on_lattice(kernel, h_over_dx):
     near = (r > 0) & (r < kernel.support_factor * h_over_dx)
     P = basis(x.ravel()[near] / h_over_dx, y.ravel()[near] / h_over_dx)
     M = moment_matrices(np.zeros(near.sum(), int), P, kernel.value(r[near], h_over_dx), 1)
-    eigenvalues = np.linalg.eigvalsh(M)[0]
-    return bool(eigenvalues[0] > _SMALLEST_RCOND * eigenvalues[-1])
+    return bool(conditioned(M)[0])
+
+
+def conditioned(M):
+    """For each moment matrix of ``M`` (count, 5, 5), whether its reciprocal condition number
+    exceeds _SMALLEST_RCOND: its neighbours fix the five derivatives."""
+    eigenvalues = np.linalg.eigvalsh(M)
+    return eigenvalues[:, 0] > _SMALLEST_RCOND * eigenvalues[:, -1]
 
 
 def pair_weights(qi, rx, ry, r, kernel, h, volume, alpha):
@@ -70,8 +76,7 @@ def pair_weights(qi, rx, ry, r, kernel, h, volume, alpha):
     P = basis(-rx / h, -ry / h)  # offsets of the neighbour from the particle, in units of h
     weight = volume * kernel.value(r, h_pair)
     M = moment_matrices(qi, P, weight, count)
-    eigenvalues = np.linalg.eigvalsh(M)
-    if count and (eigenvalues[:, 0] <= _SMALLEST_RCOND * eigenvalues[:, -1]).any():
+    if count and not conditioned(M).all():
         raise CaseError("<<h_over_dx>> too small for <<laplacian=consistent>>: some particle has too "
                         "few neighbours to fix a quadratic (on a lattice it needs h/dx > 0.71)")
     beta = np.linalg.solve(M, np.broadcast_to([0.0, 0.0, 1.0, 0.0, 1.0], (count, 5))[..., None])[..., 0]
