@@ -150,12 +150,13 @@ def run(paths, jobs=1, log=sys.stdout, allow_large=False):
     fails with an error other than a refusal or instability is reported and the batch goes on;
     returns the number of such cases."""
     paths = [str(path) for path in paths]
+    cases = []
     for path in paths:  # every name is checked before any case runs
         if Path(path).suffix != ".nc":
             raise CaseError(f"{path}: a case file's name is <case name>.nc (netCDF), e.g. "
                             "plate_n41_h1.28_ghost1.nc")
-        case_from_name(Path(path).stem, allow_large=allow_large)
-    warm([case_from_name(Path(path).stem, allow_large=allow_large) for path in paths], log)
+        cases.append(case_from_name(Path(path).stem, allow_large=allow_large))
+    warm(cases, log)
     start = time.perf_counter()
     if jobs > 1 and len(paths) > 1:
         lines = in_processes(partial(_guarded, cores=1, allow_large=allow_large), paths, jobs,
