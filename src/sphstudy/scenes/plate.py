@@ -79,6 +79,8 @@ class Plate(Rectangle):
     def slowest_rate(self, case):
         """The continuum's slowest eigenvalue (s^-1): the series' first term, k = 1 along x and y,
         alpha pi^2 (1 / L^2 + 1 / H^2)."""
+        # Written out, not as _rate(1, L) + _rate(1, H): that sum rounds differently, and the
+        # lambda_slowest_exact of every plate case file would change in its last bits.
         return -case.alpha * np.pi**2 * (1 / case.L**2 + 1 / case.H**2)
 
     def envelope(self, case, x, y):
