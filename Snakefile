@@ -24,9 +24,6 @@ from sphstudy import batch, configs, cost, figures, reference
 from sphstudy.scenes import SCENES
 
 
-report: "report/workflow.rst"
-
-
 # The software of every job under `snakemake --sdm conda` (a rule's conda directive; a global one
 # would install it into Snakemake's own process); without --sdm conda, this interpreter's.
 ENVIRONMENT = "envs/sphstudy.yaml"
@@ -92,6 +89,16 @@ except (configs.ConfigError, ValueError) as error:
     sys.exit(f"invalid study config: {error}")
 
 OUT = f"results/{STUDY.name}"
+# The report speaks of the study's own scene: each caption is its scene's where it has one.
+SCENE_NAMES = {case.scene for case in STUDY.cases}
+
+
+def caption(name):
+    return figures.caption(name, SCENE_NAMES, workflow.basedir)
+
+
+report: caption("workflow")
+
 FIGURES = figures.figure_files(STUDY.figures, STUDY.times)
 # Each study has its own case files, logs and benchmarks: running, forcing or interrupting one
 # config never rewrites or deletes a file another config made (docs/study.md, "What is shared").
@@ -216,10 +223,11 @@ rule table:
         cases=CASE_FILES,
     output:
         table=f"{OUT}/errors.nc",
-        csv=report(f"{OUT}/errors.csv", caption="report/errors.rst", category=STUDY.name,
+        csv=report(f"{OUT}/errors.csv", caption=caption("errors"), category=STUDY.name,
                    subcategory="tables"),
-        optimum=report(f"{OUT}/optimum.csv", caption="report/optimum.rst", category=STUDY.name,
-                       subcategory="tables"),
+        # in the report where the table has a grid over h_over_dx, else it is empty and left out
+        optimum=report(f"{OUT}/optimum.csv", caption=caption("optimum"), category=STUDY.name,
+                       subcategory="tables") if "h_over_dx" in STUDY.grid_axes else f"{OUT}/optimum.csv",
     conda:
         ENVIRONMENT
     log:
@@ -236,7 +244,7 @@ rule optimise:
     input:
         table=rules.table.output.table,
     output:
-        report(f"{OUT}/h_opt.csv", caption="report/h_opt.rst", category=STUDY.name,
+        report(f"{OUT}/h_opt.csv", caption=caption("h_opt"), category=STUDY.name,
                subcategory="tables"),
     conda:
         ENVIRONMENT
@@ -261,7 +269,7 @@ for job, names in figures.jobs(FIGURES, FIGURE_JOBS).items():
             refined=[rules.optimise.output[0]] if STUDY.optimise and any(
                 figures.FIGURES[name].refined for name in names) else [],
         output:
-            [report(f"{OUT}/{file}", caption=f"report/{figure}.rst", category=STUDY.name,
+            [report(f"{OUT}/{file}", caption=caption(figure), category=STUDY.name,
                     subcategory="figures") for figure in names for file in FIGURES[figure]],
         conda:
             ENVIRONMENT

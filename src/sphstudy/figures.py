@@ -3,10 +3,12 @@ files it writes, and what its drawing reads besides the table (``sphstudy.plots`
 
 A config's ``figures`` are checked against this registry when it is read (``configs.load_study``),
 before any case runs; params/schema.yaml lists the same names (a test checks), and each figure's
-report caption is ``report/<name>.rst``. This module imports nothing heavy: the Snakefile plans
+report caption is ``report/<name>.rst``, or ``report/<scene>/<name>.rst`` where the study's scene
+has its own (``caption``). This module imports nothing heavy: the Snakefile plans
 with it, and matplotlib is loaded only when a figure is drawn.
 """
 from dataclasses import dataclass
+from pathlib import Path
 
 from .parameters import CaseError, canonical
 
@@ -43,6 +45,15 @@ FIGURES = {figure.name: figure for figure in (
 )}
 # What a config makes unless it says otherwise: the paper's figures (a grid over h_over_dx, ghost).
 PAPER_FIGURES = tuple(FIGURES)[:4]
+
+
+def caption(name, scenes, root="."):
+    """The report caption (under ``root``, the workflow's folder) of figure or table ``name``, or of
+    ``workflow`` (the report's introduction), for a study of ``scenes``: ``report/<scene>/<name>.rst``
+    where the study has one scene and that scene has its own text, else ``report/<name>.rst``."""
+    scenes = set(scenes)
+    own = f"report/{next(iter(scenes))}/{name}.rst" if len(scenes) == 1 else None
+    return own if own and Path(root, own).is_file() else f"report/{name}.rst"
 
 
 def check_figures(names, grid_axes, what, moving=()):

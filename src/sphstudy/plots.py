@@ -28,7 +28,7 @@ from .names import case_from_name  # noqa: E402
 from .scenes import SCENES  # noqa: E402
 from .figures import FIGURES, check_figures, figure_files  # noqa: E402
 from .table import (ACCURATE_BELOW, HAS_OUTPUT, OUTCOME_COLUMNS, OVERSHOOT_ABOVE, TIMINGS,  # noqa: E402
-                    case_axes, final_rows, grid_axes, outcome, read_named_case)
+                    case_axes, final_rows, grid_axes, outcome, read_named_case, without_unused)
 
 # The paper's optimum and resolution (41 x 41 particles), shown for reference.
 PAPER_H_OPT = 1.28
@@ -114,8 +114,16 @@ def _lines(table):
 
 
 def _label(where):
+    """``where`` ({setting: value}) as ``name = value`` items, a setting absent from a case (NaN or
+    '': one it does not use, ``table.without_unused``) left out, as its case name leaves it out."""
     return ", ".join(f"{k} = {v:g}" if isinstance(v, (float, np.floating)) else f"{k} = {v}"
-                     for k, v in where.items())
+                     for k, v in where.items() if not _absent(v))
+
+
+def _absent(value):
+    """Whether a setting's ``value`` is absent (a case does not use it): NaN, None or ''."""
+    return value is None or (isinstance(value, str) and not value) or (
+        isinstance(value, (float, np.floating)) and math.isnan(value))
 
 
 def _log_scale(ax, which):
@@ -302,10 +310,12 @@ def error_vs_time(table, paths):
     if not _completed(table):
         raise NothingToDraw(NO_CASE_COMPLETED)
     axes_names = case_axes(table)
-    frame = table[["centre_error", "max_abs_error", HAS_OUTPUT]].to_dataframe().reset_index()
+    named = ["case"] if "case" in table.data_vars else []  # a grid's: its dimensions' settings blanked
+    frame = without_unused(table[["centre_error", "max_abs_error", HAS_OUTPUT, *named]].to_dataframe()
+                           .reset_index())
     frame = frame[frame[HAS_OUTPUT]]
     fig, (signed, largest) = plt.subplots(1, 2, figsize=(12, 5), layout="constrained")
-    for k, (key, rows) in enumerate(frame.groupby(axes_names or ["time"], sort=False)):
+    for k, (key, rows) in enumerate(frame.groupby(axes_names or ["time"], sort=False, dropna=False)):
         label = _label(dict(zip(axes_names, np.atleast_1d(key)))) if axes_names else "the case"
         style = {"color": f"C{k % 10}", "ls": ("-", "--", ":", "-.")[k // 10 % 4], "lw": 1.3}
         signed.plot(rows.time, rows.centre_error, marker=".", label=label, **style)
@@ -332,7 +342,8 @@ def scheme_label(row):
     if row.method != "sph":
         return f"grid {row.advection}"
     remedies = []
-    if int(getattr(row, "remesh_every", 0) or 0):
+    remesh = getattr(row, "remesh_every", 0)
+    if not _absent(remesh) and int(remesh):
         remedies.append(f"remeshed every {int(row.remesh_every)}")
     if getattr(row, "shifting", "none") not in ("none", None) and isinstance(row.shifting, str):
         remedies.append(f"{row.shifting} shift")
@@ -354,6 +365,7 @@ def moving_frame(table, values):
     for name in [*names, *values]:
         if name not in frame:
             frame[name] = table.attrs.get(name, math.nan)
+    frame = without_unused(frame)
     frame["scheme"] = [scheme_label(row) for row in frame.itertuples()]
     return frame
 
@@ -473,7 +485,6 @@ def peclet_frame(table):
     frame = final_rows(table, names)
     frame = frame[frame.status == "completed"].copy()
     frame.insert(1, "scheme", [scheme_label(row) for row in frame.itertuples()])
-    frame.loc[frame.method != "sph", "h_over_dx"] = np.nan  # a setting the grid does not use
     frame = frame.drop(columns=["status", *SCHEME_COLUMNS[1:]])
     return frame.sort_values(["scheme", "n", "peclet"]).reset_index(drop=True)
 
@@ -826,7 +837,7 @@ def speed_vs_error(table, paths):
     series = [a for a in case_axes(table) if isinstance(getattr(defaults, a, None), (str, bool))]
     markers = dict(zip(sorted(frame.n.unique()), "osD^vP*"))
     fig, ax = plt.subplots(figsize=(9.0, 5.5), layout="constrained")
-    groups = frame.groupby(series, sort=False) if series else [((), frame)]
+    groups = frame.groupby(series, sort=False, dropna=False) if series else [((), frame)]
     for k, (key, rows) in enumerate(groups):
         label = _label(dict(zip(series, np.atleast_1d(key)))) or "every case"
         for n, points in rows.groupby("n"):
@@ -901,8 +912,9 @@ def _distinguishing(frame, axes):
     value, as ``name = value`` (``-`` for a row with none), so that each case reads by what sets it
     apart."""
     common = {axis: frame[axis].astype(str).mode().iloc[0] for axis in axes}
-    return [", ".join(f"{axis} = {value}" for axis in axes if (value := str(getattr(row, axis)))
-                      != common[axis]) or "-" for row in frame.itertuples()]
+    return [", ".join(f"{axis} = {value}" for axis in axes if not _absent(getattr(row, axis))
+                      and (value := str(getattr(row, axis))) != common[axis]) or "-"
+            for row in frame.itertuples()]
 
 
 # The drawing function of each registered figure (sphstudy.figures).

@@ -5,6 +5,7 @@ case's final time, and each case's outcome.
 Data flow: config (sphstudy.configs) -> case files (the Snakefile) -> runs -> table -> optimum
 (sphstudy.grid_optimum) -> figures (sphstudy.plots).
 """
+import functools
 import math
 from contextlib import ExitStack
 from pathlib import Path
@@ -73,6 +74,8 @@ def read_runs(paths, expected=None):
     with them), ``status``, ``time``, the per-time errors (percent), then every other scalar
     attribute (timings, stability limits, neighbour counts, versions, a failure's ``reason``).
     A failure record (status "unstable" or "refused") gives rows with NaN errors and timings.
+    A parameter the case does not use (``Case.uses``: fd's laplacian and h_over_dx, SPH's
+    advection, ...; what its name leaves out) is absent, NaN (``without_unused``).
 
     Each file must hold the case it is said to hold: ``expected[k]`` (a Case, e.g. a config's) for
     ``paths[k]`` when given, else the case its file name reads as (``case_from_name``), if it reads
@@ -107,7 +110,46 @@ def read_runs(paths, expected=None):
     frame = pd.DataFrame(rows)
     leading = ["path", "case", *PARAMETERS, "status", "time", *per_time, *TIMINGS]
     frame = frame.reindex(columns=leading + [c for c in frame.columns if c not in leading])
+    frame = without_unused(frame)
     frame.attrs["per_time"] = per_time
+    return frame
+
+
+@functools.lru_cache(maxsize=None)
+def _case_named(name):
+    """The Case of case name ``name`` (None for a name that is no case's)."""
+    try:
+        return case_from_name(name)
+    except CaseError:
+        return None
+
+
+def without_unused(frame):
+    """``frame`` (rows naming their ``case``) with each parameter absent, NaN, in the rows of the
+    cases that do not use it (``Case.uses``, by which the case names leave it out too): fd's
+    laplacian, h_over_dx and ghost, SPH's advection, a fixed dt's dt_fraction, ... A row whose
+    ``case`` is no case name is left as it is."""
+    if "case" not in frame or frame.empty:
+        return frame
+    cases = {name: _case_named(str(name)) for name in frame["case"].unique()}
+    frame = frame.copy()
+    for name in [c for c in frame.columns if c in CASE_PARAMETERS]:
+        used = frame["case"].map({key: case is None or case.uses(name)[0] for key, case in cases.items()})
+        if not used.all():
+            frame[name] = frame[name].where(used.to_numpy(dtype=bool))
+    return frame
+
+
+def _with_unused(frame):
+    """``frame`` (from ``read_runs``) with every parameter at the value its case holds, used or not
+    (an unused one at its default): where the cases sit on a grid."""
+    frame = frame.copy()
+    cases = {name: _case_named(str(name)) for name in frame["case"].unique()}
+    if None in cases.values():
+        return frame
+    for name in [c for c in frame.columns if c in CASE_PARAMETERS]:
+        frame[name] = pd.Series([getattr(cases[key], name) for key in frame["case"]], index=frame.index,
+                                dtype=object).infer_objects()
     return frame
 
 
@@ -239,8 +281,14 @@ def make_table(runs, axes, notes=None):
     points that are one of the case's own output times. Parameters that do not vary, and text
     common to every case, become global attributes (not a case file's title and checksum, which a
     table of one case would otherwise take).
+
+    A parameter a case does not use (``without_unused``) is absent: along ``case`` its coordinate
+    is NaN (a number) or '' (text; a flag as 'true'/'false'); a parameter common to the cases that
+    use it is an attribute, one no case uses is none. A grid keeps its dimensions: a case sits at
+    the point of an axis it does not use that holds its default (the axis' only value then, since
+    a case must leave an unused parameter at its default).
     """
-    runs = runs.copy()
+    runs = _with_unused(runs) if "case" in runs else runs.copy()
     paths = runs.drop_duplicates(["case", "path"]) if "path" in runs else runs.iloc[:0]
     twice = paths[paths.duplicated("case", keep=False)]
     if len(twice):
@@ -263,20 +311,37 @@ def make_table(runs, axes, notes=None):
     per_case = [c for c in runs.columns if c not in index and (c in (*TEXT_VARIABLES, *mixed) or (
         c not in (*PARAMETERS, *per_time, "time") and pd.api.types.is_numeric_dtype(runs[c])))]
     by_time = runs.set_index(index + ["time"])[per_time].to_xarray()
-    by_case = one_per_case.set_index(index)[per_case + ([] if grid else axes)].to_xarray()
+    shown = without_unused(one_per_case)
+    listed = one_per_case if grid else one_per_case.assign(**{axis: _coordinate(shown[axis]) for axis in axes})
+    by_case = listed.set_index(index)[per_case + ([] if grid else axes)].to_xarray()
     table = xr.merge([by_time, by_case], join="outer").set_coords([] if grid else axes)
     for name in (*TEXT_VARIABLES, *mixed):
         if name in table:
             table[name] = table[name].fillna("").astype(str)
     table[HAS_OUTPUT] = table[HAS_OUTPUT].fillna(False).astype(bool)
+    # a parameter by the cases that use it
+    values = {c: shown[c].dropna() if c in CASE_PARAMETERS else shown[c] for c in shown.columns}
     constant = [c for c in one_per_case.columns if c not in axes and c not in per_case
                 and c not in per_time and c not in ("time", "path", "case", *OWN_ATTRIBUTES)
-                and one_per_case[c].map(repr).nunique() == 1]
+                and values[c].map(repr).nunique() == 1]
     table.attrs = {"title": TABLE_TITLE,
-                   **{c: _attribute(one_per_case[c].iloc[0]) for c in constant}}
+                   **{c: _attribute(values[c].iloc[0]) for c in constant}}
     for name in table.variables:
         table[name].attrs.update(_describe(name))
     return table
+
+
+def _coordinate(values):
+    """A list's coordinate along ``case`` from ``values`` (one per case, NaN where absent): numbers
+    as they are, absent ones NaN; text and flags as text ('true'/'false'), absent ones ''."""
+    if values.notna().all() or (pd.api.types.is_numeric_dtype(values)
+                                and not pd.api.types.is_bool_dtype(values)):
+        return values
+    return values.map(lambda value: "" if _is_absent(value) else _shown(value)).astype(str)
+
+
+def _is_absent(value):
+    return value is None or (isinstance(value, float) and math.isnan(value))
 
 
 def case_axes(table):
@@ -297,7 +362,7 @@ def final_rows(table, names):
     for name in names:
         if name not in present:
             frame[name] = table.attrs.get(name, math.nan)
-    return frame
+    return without_unused(frame)
 
 
 def at_t_end(values):
@@ -358,10 +423,11 @@ def write_table(table, path, csv=None, optimum=None, extra=None):
         seal(sealed)
         if csv is not None:
             rows = table.drop_vars([v for v in OPTIMUM_VARIABLES if v in table]).to_dataframe()
-            rows = rows[rows.pop(HAS_OUTPUT)].reset_index()
+            rows = without_unused(rows[rows.pop(HAS_OUTPUT)].reset_index())
             if extra is not None:
                 more = extra.to_dataframe()
-                rows = pd.concat([rows, more[more.pop(HAS_OUTPUT)].reset_index()], ignore_index=True)
+                more = without_unused(more[more.pop(HAS_OUTPUT)].reset_index())
+                rows = pd.concat([rows, more], ignore_index=True)
             rows.to_csv(stack.enter_context(atomic_path(csv)), index=False)
         if optimum is not None:
             optimum_frame(table).to_csv(stack.enter_context(atomic_path(optimum)), index=False)
