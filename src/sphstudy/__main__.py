@@ -1,16 +1,24 @@
-"""``python -m sphstudy`` is the ``sphstudy`` command (and the one a study's jobs run).
+"""The ``sphstudy`` command: ``main`` is the installed entry point and what ``python -m sphstudy``
+(the one a study's jobs run) runs.
 
 Ctrl-C while the command starts (importing numba, scipy and the package takes about a second,
-before ``cli.main`` handles it) ends it as ``main`` would: one line, status 128 + SIGINT.
+before ``cli.main`` handles it) ends it as ``cli.main`` would: one line, status 128 + SIGINT.
+Hence the CLI is imported here, inside the handler, not by the entry point's own import.
 """
 import signal
 import sys
 
-try:
-    from .cli import main
 
-    status = main()
-except KeyboardInterrupt:
-    print("sphstudy: interrupted while starting; nothing written", file=sys.stderr)
-    status = 128 + signal.SIGINT
-sys.exit(status)
+def main():
+    """Run the command line (``cli.main``) on ``sys.argv``; its exit status."""
+    try:
+        from .cli import main as command_line
+
+        return command_line()
+    except KeyboardInterrupt:
+        print("sphstudy: interrupted while starting; nothing written", file=sys.stderr)
+        return 128 + signal.SIGINT
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -31,7 +31,7 @@ from . import __version__
 from .cost import estimated_seconds, threads_for
 from .names import case_from_name, cli_args
 from .parameters import CaseError
-from .workers import in_processes, use_threads
+from .workers import end_with_starter, in_processes, use_threads
 
 # Default estimated work per batch (s): several process start-ups' worth, so start-up stays a
 # small part of a batch, while a default study still has a batch for each of two cores.
@@ -252,6 +252,7 @@ def _command(args):
     if args.jobs < 1:
         print(f"sphstudy batch: --jobs {args.jobs}: must be a whole number >= 1", file=sys.stderr)
         return 2
+    end_with_starter()  # its cases (or its workers, which end with it) stop when Snakemake does
     failed = run(args.files, args.jobs, allow_large=args.allow_large)
     if failed:
         print(f"sphstudy batch: {failed} of {len(args.files)} cases failed (see above)",

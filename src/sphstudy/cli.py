@@ -171,6 +171,7 @@ def _run(args):
 
 
 def _reference(args):
+    workers.end_with_starter()  # a job that computes in its own process: it ends with Snakemake
     from . import reference  # heavy imports only once the input is known to be good
     from .names import case_from_name
 

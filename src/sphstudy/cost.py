@@ -36,6 +36,16 @@ _FIXED_SECONDS = 0.02  # per case: file write, series set-up
 _PER_PARTICLE_SECONDS = 2e-5  # build, eigenvalues, exact series, errors
 _PER_UPDATE_SECONDS = 2.5e-10  # one particle-neighbour product term of one right-hand side
 _ACCURATE_SEARCH_PER_PARTICLE = 3e-4  # dt = 'accurate': expm_multiply's reference and candidates
+# Lagrangian SPH on a moving scene is stepped by a Python loop over stages
+# (``integrators.runge_kutta``), each recomputing the weights where the particles are: per stage,
+# the loop's fixed cost, and per particle-neighbour term, by how the pairs are found (the
+# channel's rigid rows; a neighbour list where the flow disorders the particles), each many times
+# a fixed operator's product term. Coarse, from solve_seconds / n_steps of Couette cases at
+# n = 21 .. 81 on two shared cores, and of the cellular study's (docs/measured/cellular.md). The
+# moving grids' stages cost about their product terms (docs/measured/couette.md), as the fixed
+# scenes' steps do.
+_STEPPED_STAGE_SECONDS = 5e-5
+_STEPPED_UPDATE_SECONDS = {"rows": 5e-9, "pairs": 2e-8}
 # A case's steps are shared among numba's threads only from this estimated time per step on
 # (docs/measured/threads.md): on cores shared with other work a shorter step loses a scheduler
 # time slice at many of its barriers, and runs slower on two threads than on one.
@@ -145,6 +155,17 @@ def step_seconds(case):
     return _PER_UPDATE_SECONDS * updates
 
 
+def stepped_stage_seconds(case):
+    """Rough time (s) of one right-hand side of Lagrangian SPH on a moving scene, stepped stage by
+    stage in Python; None for the other cases, whose steps cost their product terms
+    (``step_seconds``)."""
+    scene = SCENES[case.scene]
+    if not (scene.moving and case.method == "sph"):
+        return None
+    updates = particle_count_estimate(case) * (neighbours_estimate(case) + 1.0)
+    return _STEPPED_STAGE_SECONDS + _STEPPED_UPDATE_SECONDS["pairs" if scene.disorders else "rows"] * updates
+
+
 def threads_for(case, cores):
     """numba threads for ``case`` given ``cores``: all of them only when a step is estimated to
     take THREADED_STEP_SECONDS or more, otherwise one (cases in parallel are the better unit)."""
@@ -152,10 +173,13 @@ def threads_for(case, cores):
 
 
 def estimated_seconds(case):
-    """Rough wall time (s) of ``case`` in a warm process: fixed costs plus its steps."""
+    """Rough wall time (s) of ``case`` in a warm process: fixed costs plus its steps, each of its
+    product terms (``step_seconds``) or, Lagrangian SPH, of its stages (``stepped_stage_seconds``)."""
     particles = particle_count_estimate(case)
     steps = steps_estimate(case)[0]
     if case.dt_rule == "accurate":
         steps = case.t_end * _ACCURATE_STEPS_PER_OUTPUT_UNIT / case.output_step_unit
     search = _ACCURATE_SEARCH_PER_PARTICLE * particles if case.dt_rule == "accurate" else 0.0
-    return _FIXED_SECONDS + _PER_PARTICLE_SECONDS * particles + steps * step_seconds(case) + search
+    stage = stepped_stage_seconds(case)
+    step = step_seconds(case) if stage is None else INTEGRATORS[case.integrator].rhs_per_step * stage
+    return _FIXED_SECONDS + _PER_PARTICLE_SECONDS * particles + steps * step + search
