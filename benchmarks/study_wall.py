@@ -8,12 +8,19 @@ Run:  python benchmarks/study_wall.py [--repeats 3] [--baseline b077796] [--no-f
 - The same with an empty numba cache (NUMBA_CACHE_DIR set to a new folder), alternating with warm.
 - The fine scan (params/fine.yaml, one run) and the default study: wall time against the sum of
   the cases' own times, to show how close a study comes to its compute.
+- Planning and gathering the default study and params/couette.yaml (one run each, each step in a
+  fresh process): `snakemake -n`, and the import and call of ``configs.load_study``, of
+  ``load_runs`` and of ``load_table`` on the finished study.
+- One `sphstudy run` of a Couette case (``COUETTE_RUN``, after one untimed run: warm numba cache,
+  stored limits): the process against the interpreter, `import sphstudy.cli` and its case_seconds.
 
 --tiny: one round of a four-case study (``TINY_STUDY``), this checkout as its own baseline (no git
-worktree), the "empty cache" runs on the warm cache, no fine scan.
+worktree), the "empty cache" runs on the warm cache, no fine scan; only that study planned and
+gathered; the Couette run at n = 21.
 """
 import argparse
 import datetime
+import json
 import os
 import platform
 import shutil
@@ -30,6 +37,30 @@ ROOT = Path(__file__).resolve().parents[1]
 TINY_STUDY = """name: tiny
 grid: {n: [11], h_over_dx: [1.0, 1.3], ghost: [false, true]}
 fixed: {dt: 0.01, t_end: 0.5, times: [0.5]}
+"""
+COUETTE = ROOT / "params" / "couette.yaml"
+# A Couette case of params/couette.yaml (SPH, Brookshaw, Pe = 1000) at n = 41 (--tiny: 21).
+COUETTE_RUN = ("run", "--scene", "couette", "--method", "sph", "--laplacian", "brookshaw", "--integrator",
+               "rk4", "--h-over-dx", "1.25", "--alpha", "0.001", "--t-end", "3", "--times", "1", "2", "3",
+               "--dt", "auto", "-q")
+# Each step of planning and gathering in a fresh process: the seconds of its import, then its call.
+PLAN = """import json, sys, time
+start = time.perf_counter()
+from sphstudy import configs
+imported = time.perf_counter()
+study = configs.load_study(sys.argv[1], schema=sys.argv[2])
+print(json.dumps({"name": study.name, "cases": len(study.cases), "import": imported - start, "call": time.perf_counter() - imported}))
+"""
+GATHER = """import json, sys, time
+from pathlib import Path
+start = time.perf_counter()
+from sphstudy import load_runs
+imported = time.perf_counter()
+load_runs(Path(sys.argv[1], "cases"))
+runs = time.perf_counter()
+from sphstudy import load_table
+load_table(sys.argv[1])
+print(json.dumps({"import": imported - start, "load_runs": runs - imported, "load_table": time.perf_counter() - runs}))
 """
 
 
@@ -52,6 +83,46 @@ def run_study(tree, folder, *args, cache=None):
     if result.returncode:
         raise RuntimeError(f"{' '.join(command)} failed in {folder}:\n{result.stderr[-2000:]}")
     return seconds
+
+
+def process_seconds(*args, cwd=ROOT):
+    """(wall seconds, stdout) of ``python *args`` with this checkout's package."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    start = time.perf_counter()
+    result = subprocess.run([sys.executable, *args], cwd=cwd, env=env, capture_output=True, text=True)
+    seconds = time.perf_counter() - start
+    if result.returncode:
+        raise RuntimeError(f"python {' '.join(args)} failed:\n{result.stderr[-2000:]}")
+    return seconds, result.stdout
+
+
+def plan_and_gather(folder, config, finished):
+    """Seconds of planning ``config`` (`snakemake -n` in ``folder``; load_study) and of gathering
+    the study finished in ``finished`` (load_runs, load_table), each step a fresh process."""
+    dry_run = run_study(ROOT, folder, "-n", "--configfile", str(config))
+    plan = json.loads(process_seconds("-c", PLAN, str(config), str(ROOT / "params" / "schema.yaml"))[1])
+    gather = json.loads(process_seconds("-c", GATHER, str(finished / "results" / plan["name"]))[1])
+    return {"dry_run": dry_run, "plan": plan, "gather": gather}
+
+
+def single_run(folder, repeats, n):
+    """Medians over ``repeats`` (after one untimed run) of one Couette run's process, the bare
+    interpreter's, `import sphstudy.cli`'s process, and the case's case_seconds and solve_seconds."""
+    (folder / "timed").mkdir(parents=True, exist_ok=True)
+    command = ("-m", "sphstudy", *COUETTE_RUN, "--n", str(n))
+    process_seconds(*command, "-o", str(folder / "untimed.nc"))
+    times = {"run": [], "python": [], "import": []}
+    for k in range(repeats):
+        times["run"].append(process_seconds(*command, "-o", str(folder / "timed" / f"{k}.nc"))[0])
+        times["python"].append(process_seconds("-c", "pass")[0])
+        times["import"].append(process_seconds("-c", "import sphstudy.cli")[0])
+    sys.path.insert(0, str(ROOT / "src"))
+    from sphstudy import load_runs
+
+    runs = load_runs(folder / "timed").drop_duplicates("path")
+    medians = {name: statistics.median(values) for name, values in times.items()}
+    return {**medians, "n": n, "repeats": repeats, "case": runs["case_seconds"].median(),
+            "solve": runs["solve_seconds"].median()}
 
 
 def case_seconds(folder):
@@ -102,6 +173,15 @@ def main(argv=None):
         if not args.no_fine:
             fine_wall = run_study(ROOT, scratch / "fine", "--configfile", str(ROOT / "params" / "fine.yaml"))
             fine = (fine_wall, *case_seconds(scratch / "fine"))
+        default_config = scratch / "tiny.yaml" if args.tiny else ROOT / "params" / "study.yaml"
+        plans = {"default": plan_and_gather(scratch / "plan-default", default_config, scratch / "batches-0")}
+        couette = None
+        if not args.tiny:
+            couette_wall = run_study(ROOT, scratch / "couette", "--configfile", str(COUETTE))
+            couette = (couette_wall, *case_seconds(scratch / "couette"))
+            plans["couette"] = plan_and_gather(scratch / "plan-couette", COUETTE, scratch / "couette")
+        single = single_run(scratch / "single", args.repeats, 21 if args.tiny else 41)
+        load.append(os.getloadavg()[0])
     finally:
         if not args.tiny:
             git("worktree", "remove", "--force", str(base))
@@ -140,6 +220,37 @@ def main(argv=None):
     ]
     if fine is not None:
         lines.append(f"| fine scan | {fine[3]} | {fine[0]:.1f} s | {fine[1]:.1f} s | {fine[2]:.1f} s |")
+    if couette is not None:
+        lines.append(f"| Couette (params/couette.yaml) | {couette[3]} | {couette[0]:.1f} s | {couette[1]:.1f} s | "
+                     f"{couette[2]:.1f} s |")
+    lines += [
+        "",
+        "Planning and gathering (one run each, every step a fresh process; `import`: the module's, "
+        "then the call; the last load average above is after these):",
+        "",
+        "| study | cases | `snakemake -n` | import sphstudy.configs | load_study | import sphstudy.table "
+        "| load_runs | load_table |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for name, t in plans.items():
+        lines.append(f"| {name} | {t['plan']['cases']} | {t['dry_run']:.1f} s | {t['plan']['import']:.2f} s | "
+                     f"{t['plan']['call']:.2f} s | {t['gather']['import']:.2f} s | "
+                     f"{t['gather']['load_runs']:.2f} s | {t['gather']['load_table']:.2f} s |")
+    rest = single["run"] - single["import"] - single["case"]
+    lines += [
+        "",
+        f"One `sphstudy {' '.join(COUETTE_RUN)} --n {single['n']}` process, median of {single['repeats']} "
+        "after one untimed run (warm numba cache, stored stability limits):",
+        "",
+        "| part | seconds |",
+        "|---|---|",
+        f"| the whole process | {single['run']:.2f} |",
+        f"| the interpreter alone (`python -c pass`) | {single['python']:.2f} |",
+        f"| `python -c \"import sphstudy.cli\"` (interpreter and the CLI's imports) | {single['import']:.2f} |",
+        f"| the case (its `case_seconds`) | {single['case']:.3f} |",
+        f"| of which stepping (`solve_seconds`) | {single['solve']:.3f} |",
+        f"| the rest (the scene's own imports, loading numba's cache, writing the file) | {rest:.2f} |",
+    ]
     args.out_dir.mkdir(parents=True, exist_ok=True)
     (args.out_dir / "study_wall.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))

@@ -34,6 +34,7 @@ import scipy.linalg
 from . import advection, moving, nonsymmetric, reference, remedies, spectral, stability
 from .integrators import INTEGRATORS, Integration, runge_kutta
 from .io import CaseData
+from .jit_cache import stored
 from .kernels import KERNELS
 from .operator import fold, restrict
 from .outcome import RunFailure, case_attributes, failure_record, provenance
@@ -270,8 +271,9 @@ class Lagrangian(Stepped):
         self.monotone = case.laplacian == "brookshaw"
         rate = scene.shear_rate(case)
         # The frozen operators' eigenvalues scale as alpha / dx^2 (their weights do): the limit of
-        # a patch of unit spacing and diffusivity, once per kernel, Laplacian, h/dx and integrator.
-        unit = frozen_limit(scene, case.kernel, case.laplacian, case.h_over_dx, case.ghost,
+        # a patch of unit spacing and diffusivity, once per kernel, Laplacian, h/dx, ghost, integrator
+        # and whether it shears (stored on disk: jit_cache.stored).
+        unit = frozen_limit(scene.name, case.kernel, case.laplacian, case.h_over_dx, case.ghost,
                             case.integrator, rate > 0)
         self.limits = _dt_limits({"frozen_operator": unit * case.dx**2 / case.alpha})
         self.accuracy = {"dt_strain_per_step": MAX_STRAIN_PER_STEP / rate} if rate else {}
@@ -291,14 +293,15 @@ class Lagrangian(Stepped):
 
 
 @functools.lru_cache(maxsize=None)
+@stored
 def frozen_limit(scene, kernel, laplacian, h_over_dx, ghost, integrator, sheared):
     """The explicit stability limit of ``integrator`` for the operator of ``laplacian`` frozen at
     the layouts of strains STABILITY_STRAINS (only strain 0 unless ``sheared``), the smallest of
-    them, on a periodic patch of the channel with dx = 1 and alpha = 1 (so in units of dx^2 / alpha;
-    the module doc): every eigenvalue of each, from a dense solver."""
+    them, on a periodic patch of the channel of scene ``scene`` (its name) with dx = 1 and alpha = 1
+    (so in units of dx^2 / alpha; the module doc): every eigenvalue of each, from a dense solver."""
     support = KERNELS[kernel].support(h_over_dx)
     columns = max(PATCH_COLUMNS, math.ceil(3.0 * (1.0 + moving.DEFAULT_SKIN) * support) + 1)
-    patch = scene.patch(PATCH_ROWS, columns, support if ghost else 0.0)
+    patch = SCENES[scene].patch(PATCH_ROWS, columns, support if ghost else 0.0)
     return min(explicit_limit(integrator, operator(patch, strain, laplacian, kernel, h_over_dx, 1.0))
                for strain in (STABILITY_STRAINS if sheared else [0.0]))
 
@@ -553,6 +556,7 @@ def _problem(case, scene):
 
 
 @functools.lru_cache(maxsize=None)
+@stored
 def lattice_limit(integrator, kernel, laplacian, h_over_dx, n):
     """The explicit stability limit of ``integrator`` for the SPH operator of ``laplacian`` on the
     periodic n x n lattice, in units of dx^2 / alpha: the operator is a convolution there, so its
