@@ -28,13 +28,17 @@ import time
 import numpy as np
 from scipy.spatial import cKDTree
 
-from record import recorded  # the sibling module (this folder is on sys.path when run)
+from record import add_options, parse, recorded  # the sibling module (this folder is on sys.path when run)
 from sphstudy import moving as mv
 from sphstudy import remedies as rm
 
 L, U0, DT, H_OVER_DX, KERNEL = 20.0, 1.0, 0.02, 1.25, "cubic_spline"
 FLAG = mv.KERNEL_FLAGS[KERNEL]
 C0 = (5.0, 7.5)
+# (cost n, remesh error n's, their times s, run n, run t_end s); --tiny: 16 x 16 to a fraction of
+# a second, one round; its numbers measure nothing.
+SIZES = (128, (64, 128), (0.1, 5.0, 10.0), 64, 5.0)
+TINY_SIZES, TINY_REPEATS = (16, (16,), (0.1, 0.3), 16, 0.2), 1
 
 
 def lattice(n):
@@ -100,8 +104,7 @@ def fastest(functions, repeats):
     return best
 
 
-def costs(repeats):
-    n = 128
+def costs(n, repeats):
     dx = L / n
     h = H_OVER_DX * dx
     x, y = (v % L for v in advected(*lattice(n), 5.0))
@@ -127,16 +130,16 @@ def costs(repeats):
     print()
 
 
-def remesh_errors():
+def remesh_errors(ns, times):
     print("## The error one remesh adds (T = exp(-|x - c0|^2 / 2), amplitude 1)\n")
     print("| n | t s | largest stretch | scheme | max error | uniform field: max deviation | "
           "heat change | nodes left NaN |")
     print("|---|---|---|---|---|---|---|---|")
-    for n in (64, 128):
+    for n in ns:
         xn, yn = lattice(n)
         exact = gaussian(xn, yn)
         x, y, t0 = xn, yn, 0.0
-        for t in (0.1, 5.0, 10.0):
+        for t in times:
             x, y = advected(x, y, t - t0)
             t0 = t
             xw, yw = x % L, y % L
@@ -155,7 +158,7 @@ def remesh_errors():
     print()
 
 
-def remeshed_runs(n=64, t_end=5.0):
+def remeshed_runs(n, t_end):
     """Pure advection of the Gaussian (no diffusion) with a remesh every few steps, against the
     exact field at the nodes (the Gaussian at each node traced back to t = 0)."""
     print(f"## Advection with a remesh every m RK4 steps (dt = {DT} s), n = {n}, to t = {t_end:g} s: "
@@ -163,7 +166,7 @@ def remeshed_runs(n=64, t_end=5.0):
     steps = int(round(t_end / DT))
     xn, yn = lattice(n)
     exact = gaussian(*advected(xn, yn, -t_end))
-    every = (1, 5, 25, steps)
+    every = (*(m for m in (1, 5, 25) if m < steps), steps)
     print("| scheme | " + " | ".join(f"m = {m} ({steps // m} remeshes)" for m in every) + " |")
     print("|---|" + "---|" * len(every))
     for scheme in rm.REMESH_SCHEMES:
@@ -200,7 +203,7 @@ def disorder(x, y, h, volume):
     return c.std(), near.std() / near.mean(), near.max() / near.min()
 
 
-def shifting(n=64, t_end=5.0):
+def shifting(n, t_end):
     dx = L / n
     h = H_OVER_DX * dx
     volume = dx * dx
@@ -229,18 +232,25 @@ def shifting(n=64, t_end=5.0):
     print()
 
 
-def main():
+def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=9)
-    repeats = parser.parse_args().repeats
+    add_options(parser)
+    args = parse(parser, argv)
+    sizes, repeats = (TINY_SIZES, TINY_REPEATS) if args.tiny else (SIZES, args.repeats)
+    with recorded("remedies", args.out_dir, __file__, argv):
+        measure(repeats, *sizes)
+
+
+def measure(repeats, cost_n, remesh_ns, remesh_times, run_n, t_end):
+    """The four tables: costs at cost_n, one remesh's error, remeshed runs and shifting at run_n."""
     print(f"L = {L:g} cm, U0 = {U0:g} cm/s, RK4 positions dt = {DT} s, h/dx = {H_OVER_DX}, {KERNEL}; "
           f"remesh default: {rm.remesh.__defaults__[0]!r}\n")
-    costs(repeats)
-    remesh_errors()
-    remeshed_runs()
-    shifting()
+    costs(cost_n, repeats)
+    remesh_errors(remesh_ns, remesh_times)
+    remeshed_runs(run_n, t_end)
+    shifting(run_n, t_end)
 
 
 if __name__ == "__main__":
-    with recorded("remedies"):
-        main()
+    main()

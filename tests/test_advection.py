@@ -7,6 +7,7 @@ import pytest
 from sphstudy.advection import (CFL, MUSCL, SCHEMES, SSP_RK3_INTERVAL, WENO5,
                                 advection_diffusion_rhs, advective_limit, comoving_rhs,
                                 diffusive_limit)
+from rk3_limits import ssp_rk3_cfl_limit, upwind5_symbol
 
 
 def rk3(T, rhs, dt, steps, each=None):
@@ -273,23 +274,10 @@ def weno5_symbol(nx):
     return np.array(symbol)
 
 
-def ssp_rk3_cfl_limit(symbol):
-    """Largest nu with |R(nu lambda)| <= 1 for all the symbol, R(z) = 1 + z + z^2/2 + z^3/6."""
-    def stable(nu):
-        z = nu * symbol
-        return np.abs(1 + z + z**2 / 2 + z**3 / 6).max() <= 1 + 1e-12
-    lo, hi = 0.0, 4.0
-    for _ in range(50):
-        lo, hi = ((lo + hi) / 2, hi) if stable((lo + hi) / 2) else (lo, (lo + hi) / 2)
-    return lo
-
-
 def test_weno5_cfl_is_within_the_measured_linear_stability_limit():
     symbol = weno5_symbol(64)
     # the linear fifth-order upwind flux (2, -13, 47, 27, -3)/60 has this symbol exactly
-    theta = 2 * np.pi * np.arange(64) / 64
-    face = sum(c * np.exp(1j * k * theta) for k, c in zip(range(-2, 3), np.array([2, -13, 47, 27, -3]) / 60))
-    assert np.allclose(symbol, -(1 - np.exp(-1j * theta)) * face, atol=1e-6)
+    assert np.allclose(symbol, upwind5_symbol(2 * np.pi * np.arange(64) / 64), atol=1e-6)
     assert symbol.real.max() < 1e-9  # dissipative: no growing mode
     nu = ssp_rk3_cfl_limit(symbol)
     assert 1.3 < nu < 1.5  # measured 1.43 (the known linear limit of WENO5 + RK3)

@@ -48,6 +48,7 @@ RUNS = [
     pytest.param("couette_accurate", [], {"couette_accurate.md": 3}, id="couette_accurate"),
     pytest.param("spectral", [], {"spectral.md": 2}, id="spectral"),
     pytest.param("periodic_step", [], {"periodic_step.md": 4 + 4}, id="periodic_step"),
+    pytest.param("remedies", [], {"remedies.md": 6 + 2 * 3 + 3 + 3}, id="remedies"),
     pytest.param("cellular", [], {"cellular.md": 10}, marks=pytest.mark.slow, id="cellular"),
     pytest.param("scenes", [], {"scenes.md": ("convective_speed (params", "disk_speed (params", "fd  ",
                                               "sph consistent")}, marks=pytest.mark.slow, id="scenes"),

@@ -9,6 +9,7 @@ from sphstudy.advection import (CFL, MUSCL, SSP_RK3_INTERVAL, WENO5, advection_d
                                 advective_limit, diffusive_limit, faces_from_stream_function,
                                 periodic_advection_diffusion_rhs, taylor_green_faces)
 from sphstudy.integrators import runge_kutta
+from rk3_limits import ssp_rk3_cfl_limit, upwind5_symbol
 
 # The cellular scene's defaults (cm, cm/s, cm^2/s).
 L, U0, ALPHA, SIGMA0, C0 = 20.0, 1.0, 1e-3, 1.0, (5.0, 7.5)
@@ -253,17 +254,6 @@ def advection_symbol(n, a, b):
     return symbol
 
 
-def ssp_rk3_limit(symbol):
-    """Largest nu with |R(nu lambda)| <= 1 over the symbol, R(z) = 1 + z + z^2/2 + z^3/6."""
-    def stable(nu):
-        z = nu * symbol
-        return np.abs(1 + z + z**2 / 2 + z**3 / 6).max() <= 1 + 1e-12
-    lo, hi = 0.0, 4.0
-    for _ in range(50):
-        lo, hi = ((lo + hi) / 2, hi) if stable((lo + hi) / 2) else (lo, (lo + hi) / 2)
-    return lo
-
-
 @pytest.mark.parametrize("a, b", [(1.0, 0.0), (0.6, -0.4), (0.3, 0.7)])
 def test_weno5_2d_cfl_is_within_the_measured_linear_limit(a, b):
     """The 2-D symbol is a S(theta_x) + b S(theta_y), S the 1-D symbol of the linear fifth-order
@@ -271,16 +261,13 @@ def test_weno5_2d_cfl_is_within_the_measured_linear_limit(a, b):
     16 x 16 for every split): CFL 0.8 on u_max + v_max keeps the 1-D margin."""
     n = 16
     symbol = advection_symbol(n, a, b)
-    weights = np.array([2, -13, 47, 27, -3]) / 60
 
     def s(speed):  # the 1-D symbol; a negative speed mirrors the stencil (theta -> -theta)
-        theta = np.sign(speed) * 2 * np.pi * np.arange(n) / n
-        face = sum(c * np.exp(1j * k * theta) for k, c in zip(range(-2, 3), weights))
-        return -abs(speed) * (1 - np.exp(-1j * theta)) * face
+        return abs(speed) * upwind5_symbol(np.sign(speed) * 2 * np.pi * np.arange(n) / n)
 
     assert np.allclose(symbol, s(a)[None, :] + s(b)[:, None], atol=1e-6)
     assert symbol.real.max() < 1e-9
-    nu = ssp_rk3_limit(symbol) * (abs(a) + abs(b))
+    nu = ssp_rk3_cfl_limit(symbol) * (abs(a) + abs(b))
     assert 1.3 < nu < 1.5
     assert CFL[WENO5] <= 0.6 * nu
     assert advective_limit(a, 0.1, WENO5, b) == CFL[WENO5] * 0.1 / (abs(a) + abs(b))

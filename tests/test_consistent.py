@@ -186,14 +186,20 @@ def test_complex_limit_separates_bounded_from_growing(name, b):
         assert (not np.abs(u).max() <= 1e3) == grows, (fraction, u)
 
 
-def test_arnoldi_limits_match_the_dense_spectrum():
-    """Above the dense size (841 unknowns) the Ritz values of largest modulus give the same
+@pytest.mark.parametrize("n, dense_below", [(21, 300), pytest.param(31, None, marks=pytest.mark.slow)],
+                         ids=["361-unknowns", "841-unknowns"])
+def test_arnoldi_limits_match_the_dense_spectrum(monkeypatch, n, dense_below):
+    """Above the dense size (nonsymmetric._DENSE_BELOW: 841 unknowns at n = 31; quick: 361 at
+    n = 21 over a dense size lowered to 300) the Ritz values of largest modulus give the same
     limits as every eigenvalue, to 1e-7, on a jittered plate without ghosts (complex spectrum)."""
     import scipy.linalg
     from sphstudy import nonsymmetric
 
-    case = Case(n=31, h_over_dx=2.0, ghost=False, jitter=0.2, seed=1, laplacian="consistent")
+    if dense_below is not None:
+        monkeypatch.setattr(nonsymmetric, "_DENSE_BELOW", dense_below)
+    case = Case(n=n, h_over_dx=2.0, ghost=False, jitter=0.2, seed=1, laplacian="consistent")
     lat, _, op, _ = build(case)
+    assert op.A.shape[0] >= nonsymmetric._DENSE_BELOW  # the Arnoldi path
     dense = scipy.linalg.eigvals(op.A.toarray())
     assert np.abs(dense.imag).max() > 1e-3 * np.abs(dense).max()  # complex indeed
     limits = stability.analyse(op, lat, case)

@@ -1,16 +1,15 @@
 """Reruns that rerun only what changed, through Snakemake on tiny configs: a case added to a
 config runs alone (its batch keeps its finished files), a deleted case file runs again, and a study
 interrupted by Ctrl-C resumes without recomputing the files it had finished."""
-import os
 import signal
-import subprocess
 
 import pytest
 import xarray as xr
 
 from sphstudy import batch, load_table
 from sphstudy.configs import load_study
-from test_workflow import ENV, FIRST, SNAKEMAKE, _wait_for, planned_jobs, planned_outputs, snakemake
+from snakemake_runs import snakemake, stopped_snakemake
+from test_workflow import FIRST, planned_jobs, planned_outputs
 
 
 def _stamps(folder):
@@ -72,14 +71,8 @@ def test_a_study_interrupted_by_ctrl_c_resumes_without_recomputing_its_finished_
     (tmp_path / "slow.yaml").write_text(SLOW)
     cases = tmp_path / "results" / "first" / "cases"
     one_batch = ("--config", "batch_seconds=1000")
-    process = subprocess.Popen([*SNAKEMAKE, "-j1", "--configfile", "slow.yaml", *one_batch],
-                               cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                               start_new_session=True, env=ENV)
-    try:
-        assert _wait_for(lambda: cases.is_dir() and any(cases.glob("*.nc")), 300)
-    finally:
-        os.killpg(process.pid, signal.SIGINT)  # Ctrl-C: the terminal's process group
-        process.wait(timeout=120)
+    stopped_snakemake(tmp_path, ["-j1", "--configfile", "slow.yaml", *one_batch],
+                      lambda: cases.is_dir() and any(cases.glob("*.nc")), signal.SIGINT, 300)  # Ctrl-C
     finished = _stamps(cases)
     assert 1 <= len(finished) < 6, finished.keys()
     snakemake(tmp_path, "-j1", "--configfile", "slow.yaml", *one_batch)

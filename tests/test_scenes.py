@@ -78,10 +78,13 @@ def test_without_images_the_convective_plate_keeps_its_heat():
     {"scene": "disk", "method": "fd", "ghost": False, "integrator": "crank_nicolson", "dt": 0.01},
     {"scene": "disk", "laplacian": "consistent", "ghost": False, "dt": "auto"},
 ], ids=["convective-fd", "convective-consistent", "disk-fd", "disk-consistent"])
-def test_second_order_methods_converge_at_second_order(changes):
-    """Max |error| at t = 8 s falls by about 4 per halving of dx (n = 21, 41, 81): the walls' rules
-    (Robin images, Shortley-Weller, wall particles on the circle) keep the order of the interior."""
-    errors = [final_errors(n=n, **changes)[1] for n in (21, 41, 81)]
+@pytest.mark.parametrize("ns", [(11, 21, 41), pytest.param((21, 41, 81), marks=pytest.mark.slow)],
+                         ids=["n11-41", "n21-81"])
+def test_second_order_methods_converge_at_second_order(changes, ns):
+    """Max |error| at t = 8 s falls by about 4 per halving of dx (n = 11, 21, 41; and, slow, 21,
+    41, 81): the walls' rules (Robin images, Shortley-Weller, wall particles on the circle) keep
+    the order of the interior."""
+    errors = [final_errors(n=n, **changes)[1] for n in ns]
     orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
     assert np.all((orders > 1.8) & (orders < 2.3)), orders
 

@@ -10,6 +10,7 @@ from sphstudy.configs import load_study
 from sphstudy.figures import FIGURES
 from sphstudy.plots import make_figures, timing_frame
 from sphstudy.table import TABLE_TITLE, build_table, write_table
+from snakemake_runs import snakemake
 
 # The figures of a plate study over h_over_dx and ghost.
 PLATE_FIGURES = [name for name, figure in FIGURES.items()
@@ -76,8 +77,6 @@ def test_timing_of_a_grid_with_ghosts_only_compares_what_it_has(tmp_path):
 
 @pytest.mark.slow
 def test_a_study_of_one_case_finishes_through_snakemake(tmp_path):
-    from test_workflow import snakemake
-
     (tmp_path / "one.yaml").write_text("name: one\ngrid: {n: [11]}\nfixed: {t_end: 0.01, times: [0.01]}\n")
     snakemake(tmp_path, "-j2", "--configfile", "one.yaml")
     out = tmp_path / "results" / "one"

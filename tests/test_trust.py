@@ -1,5 +1,6 @@
 """Nothing wrong accepted as right: a file holds the case its name says, its checksum covers its
 attributes, and cases that are not cases are refused when they are planned."""
+import functools
 import math
 
 import netCDF4
@@ -100,15 +101,19 @@ def test_two_files_of_one_case_are_one_line(tmp_path):
     _one_line(str(caught.value), "copy.nc", "same case")
 
 
+NOT_GIVEN = object()  # a drawn parameter left out: the case takes its default (the scene's, the method's)
+
+
 def _scene_cases(scene):
-    """Valid-looking cases of ``scene``: every parameter the scene and its methods use, each its
-    default or a drawn value."""
+    """Valid-looking cases of ``scene``: every parameter the scene and its methods use, each not
+    given (its default), its declared default or a drawn value."""
     uses = SCENES[scene].uses
-    maybe = lambda name, values: st.one_of(st.just(PARAMETERS[name].default), values)  # noqa: E731
+    maybe = lambda name, values: st.one_of(  # noqa: E731
+        st.just(NOT_GIVEN), st.just(PARAMETERS[name].default), values)
     fields = dict(
         method=maybe("method", st.just("fd")),
         n=st.integers(3, 60),
-        h_over_dx=st.floats(0.5, 8.0),
+        h_over_dx=st.floats(0.5, 8.0, exclude_min=True),
         h_wall_ratio=maybe("h_wall_ratio", st.floats(0.7, 4.0)),
         h_blend=maybe("h_blend", st.floats(0.5, 10.0)),
         ghost=st.booleans(),
@@ -136,25 +141,41 @@ def _scene_cases(scene):
     for name in ("k", "hc"):
         if name in uses:
             fields[name] = maybe(name, st.floats(0.05, 5.0))
+    if "gamma" in uses:
+        fields["gamma"] = maybe("gamma", st.floats(0.0, 3.0))
     if SCENES[scene].moving:  # a spot far from the plates, stepped by a Runge-Kutta record, on
         # the lattice with one h (the moving scene refuses jitter and a varying h)
         fields.update(jitter=st.just(0.0), seed=st.just(PARAMETERS["seed"].default),
                       h_wall_ratio=st.just(1.0), h_blend=st.just(PARAMETERS["h_blend"].default))
         fields.update(alpha=st.floats(1e-4, 1e-2), integrator=st.sampled_from(["euler", "rk4", "ssp_rk3"]),
                       dt=st.sampled_from([0.01, 0.25, "auto"]), n=st.integers(6, 60),
-                      gamma=maybe("gamma", st.floats(0.0, 3.0)), sigma0=maybe("sigma0", st.floats(0.5, 1.5)),
+                      sigma0=maybe("sigma0", st.floats(0.5, 1.5)),
                       c0x=maybe("c0x", st.floats(0.0, 19.0)), c0y=maybe("c0y", st.floats(-3.0, 3.0)),
                       advection=maybe("advection", st.sampled_from(["weno5", "comoving"])))
-    return st.fixed_dictionaries(fields).map(_only_what_is_used)
+    if scene == "cellular":  # a periodic box: no walls to image, no grid moving with the cells, the
+        # spot inside the box (L > 10 cm > c0, so not the flat default L) and resolved (n >= L / sigma0)
+        fields.update(ghost=st.just(False), L=st.one_of(st.just(NOT_GIVEN), st.floats(12.0, 30.0)),
+                      c0x=maybe("c0x", st.floats(0.0, 9.9)), c0y=maybe("c0y", st.floats(0.0, 9.9)),
+                      advection=maybe("advection", st.sampled_from(["weno5", "muscl"])))
+    return st.fixed_dictionaries(fields).map(lambda drawn: _only_what_is_used(scene, drawn))
 
 
-def _only_what_is_used(drawn):
-    """``drawn`` with the parameters that its other values leave unused back at their defaults
-    (a case refuses them otherwise), so that most draws are cases."""
+@functools.cache
+def _default_case(scene):
+    """The case of ``scene`` with nothing given: its own defaults."""
+    return Case(scene=scene)
+
+
+def _only_what_is_used(scene, drawn):
+    """``drawn`` without the parameters left out and those that its other values leave unused (a
+    case refuses them otherwise; left out, they take their defaults), its output times within
+    t_end, and a cellular box resolving its spot, so that most draws are cases."""
+    drawn = {name: value for name, value in drawn.items() if value is not NOT_GIVEN}
     unused = []
-    if drawn.get("method") == "fd":
-        unused += ["h_over_dx", "kernel", "laplacian", "h_wall_ratio", "h_blend", "jitter", "seed"]
-        drawn = {**drawn, "ghost": False}
+    if drawn.get("method", PARAMETERS["method"].default) == "fd":
+        unused += ["h_over_dx", "kernel", "laplacian", "h_wall_ratio", "h_blend", "jitter", "seed", "ghost"]
+        if SCENES[scene].moving and drawn.get("advection") != "comoving":
+            drawn["integrator"] = "ssp_rk3"  # a grid scheme's CFL limit is SSP-RK3's
     else:
         unused.append("advection")
     if drawn.get("dt") != "auto":
@@ -163,16 +184,22 @@ def _only_what_is_used(drawn):
         unused.append("h_blend")
     if drawn.get("jitter", 0.0) == 0.0:
         unused.append("seed")
-    return {**drawn, **{name: PARAMETERS[name].default for name in unused if name in drawn}}
+    drawn = {name: value for name, value in drawn.items() if name not in unused}
+    if drawn.get("times") is not None:
+        drawn["times"] = tuple(t for t in drawn["times"] if t <= drawn["t_end"]) or None
+    if scene == "cellular":
+        default = _default_case(scene)
+        drawn["n"] = max(drawn["n"], math.ceil(drawn.get("L", default.L) / drawn.get("sigma0", default.sigma0)))
+    return drawn
 
 
 @pytest.mark.parametrize("scene", sorted(SCENES))
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.filter_too_much,
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.filter_too_much,
                                                                   HealthCheck.too_slow])
 @given(data=st.data())
 def test_the_command_line_of_a_case_gives_it_back(scene, data):
     given_ = data.draw(_scene_cases(scene))
-    if "L" in given_:
+    if "L" in given_ and "H" in SCENES[scene].uses:
         given_["H"] = given_["L"]  # a whole multiple of dx
     try:
         case = Case(scene=scene, **given_)

@@ -7,7 +7,6 @@ import signal
 import site
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -19,21 +18,8 @@ import yaml
 from sphstudy import Case, batch, figures, load_table
 from sphstudy.configs import load_study
 from sphstudy.solver import solve
+from snakemake_runs import ENV, ROOT, SNAKEMAKE, snakemake, stopped_snakemake
 
-ROOT = Path(__file__).resolve().parents[1]
-SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile")]
-# Snakemake and its jobs import this checkout's package, whatever the folder they run in.
-ENV = {**os.environ, "PYTHONPATH": os.pathsep.join(
-    [str(ROOT / "src"), *filter(None, [os.environ.get("PYTHONPATH")])])}
-
-
-def snakemake(workdir, *args, check=True, **kwargs):
-    """Run snakemake on the repository's Snakefile in ``workdir``; the finished process."""
-    kwargs.setdefault("env", ENV)
-    result = subprocess.run([*SNAKEMAKE, *args], cwd=workdir, capture_output=True, text=True, **kwargs)
-    if check and result.returncode != 0:
-        raise AssertionError(result.stdout[-3000:] + result.stderr[-3000:])
-    return result
 
 
 def planned_jobs(result):
@@ -269,29 +255,14 @@ def test_optimise_refines_the_crossing_a_grid_brackets(tmp_path):
     assert below * above < 0  # runs made here, not by the root finder, bracket it to 2e-4
 
 
-def _wait_for(predicate, seconds):
-    deadline = time.monotonic() + seconds
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        time.sleep(0.05)
-    return False
-
-
 @pytest.mark.slow
 def test_a_killed_study_resumes_after_unlock(tmp_path):
     # Cases slow enough (n = 41 to t = 8 s, 8000 Euler steps) that the kill lands among the batches.
     (tmp_path / "tiny.yaml").write_text(TINY.replace("[11, 21]", "[11, 41]").replace(
         "dt: 0.1\n  t_end: 1.0\n  times: [0.5]", "dt: 0.001\n  t_end: 8.0\n  times: [0.5]"))
     cases = tmp_path / "results" / "tiny" / "cases"
-    process = subprocess.Popen([*SNAKEMAKE, "-j2", "--configfile", "tiny.yaml", *SMALL_BATCHES],
-                               cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                               start_new_session=True, env=ENV)
-    try:
-        assert _wait_for(lambda: cases.is_dir() and any(cases.glob("*.nc")), 120)
-    finally:
-        os.killpg(process.pid, signal.SIGKILL)  # Snakemake and its running jobs, as a lost terminal
-        process.wait()
+    stopped_snakemake(tmp_path, ["-j2", "--configfile", "tiny.yaml", *SMALL_BATCHES],
+                      lambda: cases.is_dir() and any(cases.glob("*.nc")), signal.SIGKILL, 120)  # a lost terminal
     assert len(list(cases.glob("*.nc"))) < 8
     locked = snakemake(tmp_path, "-j2", "--configfile", "tiny.yaml", check=False)
     assert locked.returncode != 0 and "LockException" in locked.stdout + locked.stderr
@@ -411,14 +382,8 @@ def test_forcing_and_interrupting_one_config_leaves_another_configs_files_alone(
     # The second config, forced (-F: every job, as after a code change) and interrupted by Ctrl-C
     # (SIGINT to the terminal's process group) once its batch has started.
     log = tmp_path / "results" / "logs" / "second" / "batches"
-    process = subprocess.Popen([*SNAKEMAKE, "-j2", "-F", "--configfile", "second.yaml"], cwd=tmp_path,
-                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
-                               env=ENV)
-    try:
-        assert _wait_for(lambda: log.is_dir() and any(log.glob("*.log")), 120)
-    finally:
-        os.killpg(process.pid, signal.SIGINT)
-        process.wait(timeout=120)
+    process = stopped_snakemake(tmp_path, ["-j2", "-F", "--configfile", "second.yaml"],
+                                lambda: log.is_dir() and any(log.glob("*.log")), signal.SIGINT, 120)
     assert process.returncode != 0
     assert {folder: _files_and_mtimes(tmp_path / "results" / folder) for folder in first} == first
     # and finished, it too leaves them alone; its table is made from its own case files
