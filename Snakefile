@@ -1,12 +1,12 @@
 """The parametric study (README, "The study"): the config's cases in batches, then the table and the figures.
 
-The config (params/study.yaml, or another with --configfile) names the cases; sphstudy.configs
+The config (params/study.yaml, or another with --configfile) names the cases; sphstudy.study.configs
 checks it against params/schema.yaml and builds every Case before any job starts. Each batch is one job,
-`sphstudy batch <its case files>`: the file names say the cases (sphstudy.batch), so a batch's
+`sphstudy batch <its case files>`: the file names say the cases (sphstudy.running.batch), so a batch's
 command, parameters and inputs are the same for every batch, and Snakemake reruns one only when a
 file of it is missing or outdated. The package version is a parameter of every batch, so a new
 version reruns them. A batch that runs again keeps the files of it that are finished and current
-(sphstudy.batch.finished: written by this very code) and runs only its other cases: its files are
+(sphstudy.running.batch.finished: written by this very code) and runs only its other cases: its files are
 marked ``update``, so that Snakemake leaves them in place. The case files are inputs of the target,
 so a deleted one reruns its case.
 
@@ -20,7 +20,9 @@ from pathlib import Path
 import sphstudy
 import yaml
 from snakemake.settings.types import DeploymentMethod
-from sphstudy import batch, configs, cost, figures, reference
+from sphstudy.running import batch, reference
+from sphstudy.study import configs, figures
+from sphstudy.cases import cost
 from sphstudy.scenes import SCENES
 
 
@@ -112,7 +114,7 @@ REFERENCES = f"{OUT}/references"
 
 
 def references_of(cases):
-    """The reference files the cases are measured against (sphstudy.reference)."""
+    """The reference files the cases are measured against (sphstudy.running.reference)."""
     return sorted({f"{REFERENCES}/{reference.reference_case(case).name()}.nc" for case in cases
                    if not SCENES[case.scene].has_exact})
 

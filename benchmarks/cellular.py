@@ -17,8 +17,8 @@ import numpy as np
 import pandas as pd
 
 from record import add_options, parse, recorded  # the sibling module (this folder is on sys.path when run)
-from sphstudy.plots import scheme_label
-from sphstudy.table import load_runs
+from sphstudy.study.drawing import scheme_label
+from sphstudy.study.table import load_runs
 
 ROOT = Path(__file__).resolve().parents[1]
 GRIDS = ("grid weno5", "grid muscl")
@@ -174,9 +174,9 @@ def main(argv=None):
 
 def tiny_study(folder):
     """One small case of each scheme, solved here, into ``folder``/cases (for --tiny)."""
-    from sphstudy.case import Case
-    from sphstudy.io import write_case
-    from sphstudy.solver import RunFailure, solve
+    from sphstudy.cases.case import Case
+    from sphstudy.files.netcdf import write_case
+    from sphstudy.running.solver import RunFailure, solve
 
     cases = Path(folder) / "cases"
     cases.mkdir(parents=True, exist_ok=True)

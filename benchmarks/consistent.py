@@ -16,10 +16,11 @@ import os
 
 import numpy as np
 
-from sphstudy import Case, stability
-from sphstudy.integrators import integrate, warm_up
-from sphstudy.provenance import git_commit, run_metadata
-from sphstudy.solver import build, solve
+from sphstudy import Case
+from sphstudy.methods import stability
+from sphstudy.stepping.integrators import integrate, warm_up
+from sphstudy.common.provenance import git_commit, run_metadata
+from sphstudy.running.solver import build, solve
 import record  # the sibling benchmarks (this folder is on sys.path when run)
 from stepping import best_of
 

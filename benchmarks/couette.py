@@ -14,10 +14,10 @@ from pathlib import Path
 
 
 import record  # the sibling module (this folder is on sys.path when run)
-from sphstudy.configs import load_study
-from sphstudy.plots import scheme_label
+from sphstudy.study.configs import load_study
+from sphstudy.study.drawing import scheme_label
 from sphstudy.scenes import SCENES
-from sphstudy.solver import RunFailure, solve
+from sphstudy.running.solver import RunFailure, solve
 
 PARAMS = Path(__file__).resolve().parents[1] / "params"
 # The extra resolution of the convergence orders, and the Pe at which they are taken.

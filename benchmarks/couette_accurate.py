@@ -13,8 +13,8 @@ import argparse
 import time
 
 from record import add_options, parse, recorded  # the sibling module (this folder is on sys.path when run)
-from sphstudy.case import Case
-from sphstudy.solver import solve
+from sphstudy.cases.case import Case
+from sphstudy.running.solver import solve
 
 SETTINGS = {"scene": "couette", "alpha": 0.001, "t_end": 3.0, "times": (0.5, 1.0, 1.5, 2.0, 2.5, 3.0),
             "integrator": "rk4", "h_over_dx": 1.25}

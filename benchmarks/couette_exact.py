@@ -12,7 +12,7 @@ import math
 
 import record  # the sibling module (this folder is on sys.path when run)
 from sphstudy import Case
-from sphstudy import couette_exact as exact
+from sphstudy.scenes import couette_exact as exact
 from sphstudy.scenes import SCENES
 from sphstudy.scenes.couette import WALL_TOLERANCE
 

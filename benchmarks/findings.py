@@ -3,8 +3,8 @@
 Run:  python benchmarks/findings.py [--only lattice_factor optimum fd_vs_sph kernels varying_h_untuned]
                                     [--jobs 2] [--tiny --out-dir FOLDER]
 
-Every table is computed here from real runs (``sphstudy.solver.solve``) or from the lattice
-factor formula (``sphstudy.lattice_factor``), and written to docs/measured/<name>.md under a line naming
+Every table is computed here from real runs (``sphstudy.running.solver.solve``) or from the lattice
+factor formula (``sphstudy.study.lattice_factor``), and written to docs/measured/<name>.md under a line naming
 the command, host, date, commit and load (``record.provenance``):
 
 - ``lattice_factor``: S(h/dx) of every kernel at the default study's h/dx, and where S crosses 1
@@ -12,7 +12,7 @@ the command, host, date, commit and load (``record.provenance``):
   A formula: well under a second.
 - ``optimum``: the default study (params/study.yaml, Euler, dt = 1 ms, t = 8 s): centre and max
   error at t = 8 s of all 78 cases, the grid optimum (smallest |centre error|) per n and ghost
-  setting, and every bracket refined on real runs to 1e-4 in h/dx (``sphstudy.refine_optimum``): each
+  setting, and every bracket refined on real runs to 1e-4 in h/dx (``sphstudy.study.refine_optimum``): each
   zero crossing of the centre error, and the max-error minimum between the grid minimum's
   neighbours and inside every interval where the centre error changes sign (as
   benchmarks/varying_h.py does). About a minute on two cores.
@@ -64,7 +64,7 @@ def sized(case, tiny):
 
 def final(case):
     """(centre, max) at the final time of a real run (nan if refused or unstable)."""
-    from sphstudy.refine_optimum import final_errors
+    from sphstudy.study.refine_optimum import final_errors
 
     return final_errors(case)
 
@@ -88,7 +88,7 @@ def grid_lines(cases, jobs):
 
 
 def _search(task, xtol):
-    from sphstudy.refine_optimum import max_error_minimum, zero_crossing
+    from sphstudy.study.refine_optimum import max_error_minimum, zero_crossing
 
     key, kind, template, low, high = task
     search = zero_crossing if kind == "crossing" else max_error_minimum
@@ -97,7 +97,7 @@ def _search(task, xtol):
 
 def refinements(lines, templates, jobs, xtol, minimise_in_crossings=True):
     """Every zero crossing and max-error minimum of each line, refined on real runs to ``xtol``."""
-    from sphstudy.refine_optimum import brackets
+    from sphstudy.study.refine_optimum import brackets
 
     tasks = []
     for key, (h, centre, largest) in lines.items():
@@ -122,12 +122,12 @@ def lattice_factor(jobs, tiny):
     """A formula: the same run, tiny or not."""
     from scipy.optimize import brentq
 
-    from sphstudy.kernels import KERNELS
-    from sphstudy.lattice_factor import lattice_factor as S
+    from sphstudy.sph.kernels import KERNELS
+    from sphstudy.study.lattice_factor import lattice_factor as S
 
     lines = ["On a full square lattice the Brookshaw Laplacian of x^2 + y^2 is 4 S alpha instead of 4 alpha, "
              "S(h/dx) = -1/2 sum_j (r_j / h) h W'(r_j) over an infinite unit lattice "
-             "(`sphstudy.lattice_factor`); "
+             "(`sphstudy.study.lattice_factor`); "
              "1 in the continuum. With ghosts the SPH plate behaves like the exact plate of diffusivity "
              "S alpha (docs/method.md).", "",
              "| h/dx | " + " | ".join(KERNELS) + " |", "|---|" + "---|" * len(KERNELS)]
@@ -146,7 +146,7 @@ def lattice_factor(jobs, tiny):
 
 
 def optimum(jobs, tiny):
-    from sphstudy.configs import load_study
+    from sphstudy.study.configs import load_study
 
     study = load_study(str(Path(__file__).resolve().parents[1] / "params" / "study.yaml"))
     chosen = [sized(c, tiny) for c in study.cases if not tiny or c.n == study.cases[0].n]
@@ -183,7 +183,7 @@ def optimum(jobs, tiny):
 
 
 def _timed(case, repeats):
-    from sphstudy.solver import solve
+    from sphstudy.running.solver import solve
 
     runs = [solve(case) for _ in range(repeats)]
     attrs = runs[0].attrs
@@ -193,7 +193,7 @@ def _timed(case, repeats):
 
 def fd_vs_sph(jobs, tiny):
     """Its cases keep their times, tiny or not: Crank-Nicolson's dt: accurate needs them."""
-    from sphstudy.configs import load_study
+    from sphstudy.study.configs import load_study
 
     study = load_study(str(Path(__file__).resolve().parents[1] / "params" / "speed.yaml"))
     sizes = (21,) if tiny else (21, 41, 81)

@@ -1,4 +1,4 @@
-"""Cost of the moving-particle right-hand sides (sphstudy.moving) in plane Couette flow.
+"""Cost of the moving-particle right-hand sides (sphstudy.motion.moving) in plane Couette flow.
 
 Run:  python benchmarks/moving_step.py [--repeats 7] [--tiny --out-dir FOLDER]
 Scene: Lx = H = 20 cm, gamma = 1 s^-1, h/dx = 1.25, cubic spline, walls held at 1 and 0. At n = 81
@@ -17,7 +17,7 @@ import time
 import numpy as np
 
 import record  # the sibling module (this folder is on sys.path when run)
-from sphstudy import moving as mv
+from sphstudy.motion import moving as mv
 from sphstudy.scenes.couette import channel_particles
 
 H = LX = 20.0

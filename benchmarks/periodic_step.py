@@ -1,4 +1,4 @@
-"""Cost of the right-hand sides of heat carried by the Taylor-Green cellular flow (sphstudy.moving:
+"""Cost of the right-hand sides of heat carried by the Taylor-Green cellular flow (sphstudy.motion.moving:
 a box periodic in x and y, positions integrated, a displacement-triggered neighbour list).
 
 Run:  python benchmarks/periodic_step.py [--repeats 21]
@@ -18,8 +18,8 @@ import time
 import numpy as np
 
 from record import add_options, parse, recorded  # the sibling module (this folder is on sys.path when run)
-from sphstudy import moving as mv
-from sphstudy.integrators import runge_kutta
+from sphstudy.motion import moving as mv
+from sphstudy.stepping.integrators import runge_kutta
 
 L, N, U0, H_OVER_DX, KERNEL, ALPHA = 20.0, 128, 1.0, 1.25, "cubic_spline", 1e-3
 T_FLOW, DT = 5.0, 0.1

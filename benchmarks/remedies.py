@@ -1,4 +1,4 @@
-"""Cost and accuracy of the remedies for disordered particles (sphstudy.remedies) in the Taylor-Green
+"""Cost and accuracy of the remedies for disordered particles (sphstudy.motion.remedies) in the Taylor-Green
 cellular flow.
 
 Run:  python benchmarks/remedies.py [--repeats 9]
@@ -29,8 +29,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from record import add_options, parse, recorded  # the sibling module (this folder is on sys.path when run)
-from sphstudy import moving as mv
-from sphstudy import remedies as rm
+from sphstudy.motion import moving as mv
+from sphstudy.motion import remedies as rm
 
 L, U0, DT, H_OVER_DX, KERNEL = 20.0, 1.0, 0.02, 1.25, "cubic_spline"
 FLAG = mv.KERNEL_FLAGS[KERNEL]

@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 
 import record  # the sibling module (this folder is on sys.path when run)
-from sphstudy.configs import load_study
-from sphstudy.solver import RunFailure, solve
+from sphstudy.study.configs import load_study
+from sphstudy.running.solver import RunFailure, solve
 
 PARAMS = Path(__file__).resolve().parents[1] / "params"
 SCENE_CONFIGS = ("convective_speed", "disk_speed")

@@ -14,8 +14,8 @@ import numba
 import numpy as np
 
 import sphstudy
-from sphstudy.integrators import integrate, warm_up
-from sphstudy.solver import build
+from sphstudy.stepping.integrators import integrate, warm_up
+from sphstudy.running.solver import build
 import record  # sibling modules (this folder is on sys.path when run)
 from stepping import best_of
 

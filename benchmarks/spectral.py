@@ -1,4 +1,4 @@
-"""The spectral reference of the cellular scene (sphstudy.spectral): its resolution, its
+"""The spectral reference of the cellular scene (sphstudy.methods.spectral): its resolution, its
 self-convergence and its cost at the scene's defaults.
 
 Run:  python benchmarks/spectral.py
@@ -22,7 +22,7 @@ import time
 import numpy as np
 
 from record import add_options, parse, recorded  # the sibling module (this folder is on sys.path when run)
-from sphstudy import spectral as sp
+from sphstudy.methods import spectral as sp
 
 L, U0, SIGMA0, C0X, C0Y = 20.0, 1.0, 1.0, 5.0, 7.5
 CASES = (("1000", 1e-3, (5.0, 10.0, 20.0), "2N", True), ("1e4", 1e-4, (5.0, 10.0), "N/2", False))

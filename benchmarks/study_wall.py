@@ -46,7 +46,7 @@ COUETTE_RUN = ("run", "--scene", "couette", "--method", "sph", "--laplacian", "b
 # Each step of planning and gathering in a fresh process: the seconds of its import, then its call.
 PLAN = """import json, sys, time
 start = time.perf_counter()
-from sphstudy import configs
+from sphstudy.study import configs
 imported = time.perf_counter()
 study = configs.load_study(sys.argv[1], schema=sys.argv[2])
 print(json.dumps({"name": study.name, "cases": len(study.cases), "import": imported - start, "call": time.perf_counter() - imported}))
@@ -228,7 +228,7 @@ def main(argv=None):
         "Planning and gathering (one run each, every step a fresh process; `import`: the module's, "
         "then the call; the last load average above is after these):",
         "",
-        "| study | cases | `snakemake -n` | import sphstudy.configs | load_study | import sphstudy.table "
+        "| study | cases | `snakemake -n` | import sphstudy.study.configs | load_study | import sphstudy.study.table "
         "| load_runs | load_table |",
         "|---|---|---|---|---|---|---|---|",
     ]

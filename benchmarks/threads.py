@@ -22,9 +22,9 @@ import numpy as np
 
 import sphstudy
 import record
-from sphstudy.cost import THREADED_STEP_SECONDS, step_seconds, threads_for
-from sphstudy.integrators import integrate, warm_up
-from sphstudy.solver import build
+from sphstudy.cases.cost import THREADED_STEP_SECONDS, step_seconds, threads_for
+from sphstudy.stepping.integrators import integrate, warm_up
+from sphstudy.running.solver import build
 
 RUN_SECONDS = 0.5  # about this long on one thread per timed run
 TINY_RUN_SECONDS = 0.01  # and in a tiny run

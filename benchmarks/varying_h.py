@@ -23,10 +23,10 @@ import pandas as pd
 import xarray as xr
 from joblib import Parallel, delayed
 
-from sphstudy.names import case_from_name
-from sphstudy.refine_optimum import brackets, max_error_minimum
-from sphstudy.provenance import git_commit, run_metadata
-from sphstudy.solver import build, solve
+from sphstudy.cases.names import case_from_name
+from sphstudy.study.refine_optimum import brackets, max_error_minimum
+from sphstudy.common.provenance import git_commit, run_metadata
+from sphstudy.running.solver import build, solve
 
 import record  # the sibling module (this folder is on sys.path when run)
 
@@ -44,8 +44,8 @@ cases:
 def tiny_table(folder):
     """Run ``TINY_STUDY``'s cases and write their table into ``folder``, as the workflow would."""
     from sphstudy import run_case, write_case
-    from sphstudy.configs import load_study
-    from sphstudy.table import build_table, extra_table, write_table
+    from sphstudy.study.configs import load_study
+    from sphstudy.study.table import build_table, extra_table, write_table
 
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "study.yaml").write_text(TINY_STUDY)

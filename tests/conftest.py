@@ -9,8 +9,8 @@ import pytest
 import xarray as xr
 
 from sphstudy import Case, run_case, write_case
-from sphstudy.solver import case_attributes
-from sphstudy.table import TABLE_TITLE
+from sphstudy.running.solver import case_attributes
+from sphstudy.study.table import TABLE_TITLE
 
 # A suite started in the background by a shell without job control inherits SIGINT ignored, and
 # so would every process a test starts: the tests that stop a run or a study with Ctrl-C need it

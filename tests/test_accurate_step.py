@@ -3,11 +3,11 @@ import numpy as np
 import pytest
 
 from sphstudy import Case, CaseError, solve
-from sphstudy.accurate_step import candidates, semi_discrete
+from sphstudy.stepping.accurate_step import candidates, semi_discrete
 from sphstudy.cli import case_from_args, parser
-from sphstudy.integrators import integrate
-from sphstudy.names import cli_args
-from sphstudy.solver import RunFailure, build
+from sphstudy.stepping.integrators import integrate
+from sphstudy.cases.names import cli_args
+from sphstudy.running.solver import RunFailure, build
 from sphstudy.scenes import SCENES
 
 
@@ -86,9 +86,9 @@ def test_accurate_round_trips_through_the_command_line():
 
 
 def test_no_accurate_step_is_a_refusal(monkeypatch):
-    import sphstudy.solver
+    import sphstudy.running.solver
 
-    monkeypatch.setattr(sphstudy.solver, "accurate_dt", lambda *args, **kwargs: None)
+    monkeypatch.setattr(sphstudy.running.solver, "accurate_dt", lambda *args, **kwargs: None)
     with pytest.raises(RunFailure, match="dt = 'accurate' found no step") as caught:
         solve(Case(n=11, integrator="crank_nicolson", dt="accurate", t_end=1.0))
     assert caught.value.record.attrs["status"] == "refused"

@@ -4,7 +4,7 @@ and the time-step limits against measured spectra."""
 import numpy as np
 import pytest
 
-from sphstudy.advection import (CFL, MUSCL, SCHEMES, SSP_RK3_INTERVAL, WENO5,
+from sphstudy.motion.advection import (CFL, MUSCL, SCHEMES, SSP_RK3_INTERVAL, WENO5,
                                 advection_diffusion_rhs, advective_limit, comoving_rhs,
                                 diffusive_limit)
 from rk3_limits import ssp_rk3_cfl_limit, upwind5_symbol

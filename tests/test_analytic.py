@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from sphstudy.analytic import MAX_TERMS as _MAX_TERMS
+from sphstudy.scenes.analytic import MAX_TERMS as _MAX_TERMS
 from sphstudy.scenes.convective_plate import (
     convective_plate_temperature, robin_roots, robin_series, robin_shortest_time, robin_terms_needed,
 )

@@ -11,11 +11,12 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from sphstudy import Case, CaseError, cost
+from sphstudy import Case, CaseError
+from sphstudy.cases import cost
 from sphstudy.cli import CANNOT_WRITE, main
-from sphstudy.configs import ConfigError, StrictLoader, load_study
-from sphstudy.io import CaseData, write_case
-from sphstudy.table import (TABLE_TITLE, StudyFileError, build_table, load_runs, load_table,
+from sphstudy.study.configs import ConfigError, StrictLoader, load_study
+from sphstudy.files.netcdf import CaseData, write_case
+from sphstudy.study.table import (TABLE_TITLE, StudyFileError, build_table, load_runs, load_table,
                             read_runs)
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -149,13 +150,13 @@ def test_a_folder_without_write_permission_is_refused_before_computing(workdir, 
 def test_a_failed_write_is_one_line_and_leaves_nothing(workdir, capsys, monkeypatch, error):
     """A full disk found while writing (after computing): one line, its own status, no file and no
     folder made for it left behind. The solve is replaced: only the write matters here."""
-    import sphstudy.solver
+    import sphstudy.running.solver
 
     def full_disk(self, path):
         Path(path).write_bytes(b"partial")
         raise error
 
-    monkeypatch.setattr(sphstudy.solver, "solve", lambda case, progress=None: CaseData({}, {}, {}))
+    monkeypatch.setattr(sphstudy.running.solver, "solve", lambda case, progress=None: CaseData({}, {}, {}))
     monkeypatch.setattr(CaseData, "write_netcdf", full_disk)
     assert main(["run", "-o", "new/folder/out.nc"]) == CANNOT_WRITE
     one_line(capsys.readouterr().err, ["sphstudy run: cannot write new/folder/out.nc",
@@ -209,7 +210,7 @@ def test_bad_case_parameter(workdir, changes, parameter, value):
 
 def test_the_smallest_h_over_dx_comes_from_the_kernel_support():
     """h/dx just above 1 / support_factor reaches the four nearest sites; at it, none."""
-    from sphstudy.kernels import KERNELS
+    from sphstudy.sph.kernels import KERNELS
 
     smallest = 1.0 / KERNELS["cubic_spline"].support_factor
     assert Case(h_over_dx=smallest * (1 + 1e-9)).h_over_dx > smallest
@@ -228,7 +229,7 @@ def test_allow_large_lets_a_large_case_through_and_leaves_its_name():
 def test_a_case_too_large_for_this_machine_is_refused_where_it_runs_not_where_it_is_planned():
     """A config planned on a cluster's login node is not refused for that node's memory: the Case is
     made, and the solver refuses it before building anything, with a failure record."""
-    from sphstudy.solver import RunFailure, solve
+    from sphstudy.running.solver import RunFailure, solve
 
     case = Case(n=20000)  # about 4e8 particles x 21 neighbours x 56 bytes: far over any node here
     assert cost.memory_estimate(case) > 400e9 > cost.physical_memory()

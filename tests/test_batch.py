@@ -8,9 +8,11 @@ import xarray as xr
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sphstudy import Case, CaseError, batch, cost, write_case
-from sphstudy.names import case_from_name
-from sphstudy.solver import solve
+from sphstudy import Case, CaseError, write_case
+from sphstudy.running import batch
+from sphstudy.cases import cost
+from sphstudy.cases.names import case_from_name
+from sphstudy.running.solver import solve
 
 cases = st.sampled_from([{}, {"jitter": 0.1}, {"jitter": 0.1, "seed": 7}]).flatmap(lambda jittered: st.builds(
     Case,
@@ -126,7 +128,7 @@ def test_a_batch_writes_what_lone_runs_give_and_goes_on_after_a_failure(tmp_path
             raise MemoryError("pretend the machine ran out")
         return solve(case)
 
-    monkeypatch.setattr("sphstudy.solver.solve", solve_or_fail)
+    monkeypatch.setattr("sphstudy.running.solver.solve", solve_or_fail)
     log = tmp_path / "batch.log"
     with open(log, "w") as out:
         failed = batch.run(paths, jobs=1, log=out)
@@ -225,7 +227,7 @@ def test_warming_waits_for_another_process_warming(tmp_path):
     import time
 
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
-    script = ("from sphstudy import Case, batch; from sphstudy.jit_cache import cache_dir; "
+    script = ("from sphstudy import Case, batch; from sphstudy.common.jit_cache import cache_dir; "
               "print(cache_dir(), flush=True); input(); "
               "batch.warm([Case(n=11, t_end=0.5, dt=0.01, times=(0.25,))])")
     process = subprocess.Popen([sys.executable, "-c", script], env=env, text=True,
@@ -257,10 +259,10 @@ def test_a_batch_refuses_a_case_too_large_for_its_machine_unless_told_to_allow_i
 
 def _solved_names(monkeypatch):
     """The names of the cases solve() is called on from here on (warm-ups at smaller n included)."""
-    import sphstudy.solver
+    import sphstudy.running.solver
 
-    names, real = [], sphstudy.solver.solve
-    monkeypatch.setattr(sphstudy.solver, "solve", lambda case: names.append(case.name()) or real(case))
+    names, real = [], sphstudy.running.solver.solve
+    monkeypatch.setattr(sphstudy.running.solver, "solve", lambda case: names.append(case.name()) or real(case))
     return names
 
 
@@ -299,9 +301,9 @@ def test_a_file_changed_or_of_other_code_is_not_finished(tmp_path, monkeypatch, 
         with netCDF4.Dataset(path, "a") as nc:
             nc.setncattr("build_seconds", 0.0)
     elif change == "other version":
-        monkeypatch.setattr(batch, "__version__", "0.0.0")
+        monkeypatch.setattr("sphstudy.common.provenance.VERSION", "0.0.0")
     else:
-        monkeypatch.setattr("sphstudy.provenance.git_commit", lambda: "0" * 40)
+        monkeypatch.setattr("sphstudy.common.provenance.git_commit", lambda: "0" * 40)
     assert not batch.finished(path, case)
 
 

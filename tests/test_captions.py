@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from sphstudy.configs import load_study
-from sphstudy.figures import caption
+from sphstudy.study.configs import load_study
+from sphstudy.study.figures import caption
 from sphstudy.scenes import SCENES
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -2,7 +2,7 @@
 import pytest
 
 from sphstudy import Case, CaseError
-from sphstudy.parameters import canonical
+from sphstudy.common.parameters import canonical
 
 
 @pytest.mark.parametrize("changes, parameter", [

@@ -10,12 +10,13 @@ import pytest
 import scipy.integrate
 import scipy.linalg
 
-from sphstudy import moving, moving_solver
-from sphstudy.case import Case
+from sphstudy.motion import moving
+from sphstudy.running import moving_solver
+from sphstudy.cases.case import Case
 from sphstudy.cli import main
-from sphstudy.outcome import RunFailure
-from sphstudy.parameters import CaseError
-from sphstudy.progress import Progress
+from sphstudy.running.outcome import RunFailure
+from sphstudy.common.parameters import CaseError
+from sphstudy.common.progress import Progress
 from sphstudy.scenes import SCENES
 
 CELLULAR = SCENES["cellular"]
@@ -77,7 +78,7 @@ def test_the_lattice_limit_is_the_dense_operators(laplacian):
         moving.RHS[laplacian](x, y, unit, pi, pj, moving.KERNEL_FLAGS["cubic_spline"], h_over_dx, 1.0,
                               1.0, float(n), everyone, A[:, column], float(n))
     eigenvalues = scipy.linalg.eigvals(A)
-    from sphstudy import nonsymmetric
+    from sphstudy.stepping import nonsymmetric
 
     dense = nonsymmetric.dt_limit("rk4", eigenvalues[np.abs(eigenvalues) > 1e-9])
     assert moving_solver.lattice_limit("rk4", "cubic_spline", laplacian, h_over_dx, n) == pytest.approx(dense, rel=1e-6)

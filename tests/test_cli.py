@@ -9,7 +9,7 @@ import xarray as xr
 
 from sphstudy import Case, read_case, run_case, solve, write_case
 from sphstudy.cli import main
-from sphstudy.io import CHECKSUM
+from sphstudy.files.netcdf import CHECKSUM
 
 
 @pytest.mark.slow
@@ -29,7 +29,7 @@ def test_cli_round_trip_matches_library(tmp_path):
 def test_cli_args_reproduce_the_case():
     from sphstudy.cli import case_from_args, parser
 
-    from sphstudy.names import cli_args
+    from sphstudy.cases.names import cli_args
 
     case = Case(n=31, h_over_dx=1.1, ghost=False, integrator="rk4", times=(0.5, 2.0), t_end=3.0)
     assert case_from_args(parser().parse_args(["run", *cli_args(case)])) == case
@@ -116,13 +116,14 @@ def test_numba_cache_folder_follows_every_jitted_source(tmp_path, monkeypatch):
     from pathlib import Path
 
     import sphstudy
-    from sphstudy.jit_cache import JITTED_MODULES, cache_dir
+    from sphstudy.common.jit_cache import JITTED_MODULES, cache_dir
 
     for name in JITTED_MODULES:
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy(Path(sphstudy.__file__).parent / name, tmp_path / name)
     monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
     before = cache_dir(tmp_path)
-    with open(tmp_path / "spmv.py", "a") as handle:
+    with open(tmp_path / "sph" / "spmv.py", "a") as handle:
         handle.write("# edited\n")
     after = cache_dir(tmp_path)
     assert before != after and before.parent == after.parent == tmp_path / "__pycache__"

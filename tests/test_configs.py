@@ -1,4 +1,4 @@
-"""Study configs (sphstudy.configs): ranges, the shipped configs, typos, extra cases, both YAML
+"""Study configs (sphstudy.study.configs): ranges, the shipped configs, typos, extra cases, both YAML
 versions, and planning without the table's libraries."""
 import subprocess
 import sys
@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from sphstudy.configs import ConfigError, expand_range, load_study
+from sphstudy.study.configs import ConfigError, expand_range, load_study
 
 ROOT = Path(__file__).resolve().parents[1]
 SCHEMA = ROOT / "params" / "schema.yaml"
@@ -68,7 +68,7 @@ def test_every_shipped_config_reads_alike_in_both_yaml_versions(config):
 
 
 def test_planning_a_study_imports_none_of_the_tables_libraries():
-    """The Snakefile plans with sphstudy.configs and sphstudy.figures: reading the default config
+    """The Snakefile plans with sphstudy.study.configs and sphstudy.study.figures: reading the default config
     (and every figure's files) loads neither xarray, pandas nor matplotlib."""
     script = ("import sys\nfrom sphstudy import configs, figures\n"
               f"study = configs.load_study({str(ROOT / 'params' / 'study.yaml')!r}, schema={str(SCHEMA)!r})\n"
@@ -108,7 +108,7 @@ def test_the_table_of_a_grid_with_extra_cases(tmp_path):
     import pandas as pd
     import xarray as xr
 
-    from sphstudy import batch
+    from sphstudy.running import batch
     from sphstudy.cli import main
 
     (tmp_path / "c.yaml").write_text(

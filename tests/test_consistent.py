@@ -3,12 +3,13 @@ second order on the plate's slowest mode with ghosts; its complex spectrum's sta
 import numpy as np
 import pytest
 
-from sphstudy import Case, CaseError, run_case, stability
-from sphstudy.integrators import INTEGRATORS
-from sphstudy.kernels import KERNELS
-from sphstudy.operator import assemble, assemble_full, sph_pairs
-from sphstudy.particles import dirichlet, wall_images, lattice, no_ghosts
-from sphstudy.solver import RunFailure, build
+from sphstudy import Case, CaseError, run_case
+from sphstudy.methods import stability
+from sphstudy.stepping.integrators import INTEGRATORS
+from sphstudy.sph.kernels import KERNELS
+from sphstudy.methods.operators import assemble, assemble_full, sph_pairs
+from sphstudy.sph.particles import dirichlet, wall_images, lattice, no_ghosts
+from sphstudy.running.solver import RunFailure, build
 
 KERNEL = KERNELS["cubic_spline"]
 ALPHA = 2.5
@@ -147,7 +148,7 @@ EXPLICIT = [name for name, record in INTEGRATORS.items() if not record.implicit]
 @pytest.mark.parametrize("name", EXPLICIT)
 def test_ray_limit_on_the_real_axis_is_the_symmetric_limit(name):
     """On the negative real axis the region's exit is the real interval c / |lambda|."""
-    from sphstudy.nonsymmetric import dt_limit
+    from sphstudy.stepping.nonsymmetric import dt_limit
 
     assert dt_limit(name, np.array([-50.0 + 0j, -3.0])) == pytest.approx(
         stability.dt_limit(name, 50.0), rel=1e-12)
@@ -155,7 +156,7 @@ def test_ray_limit_on_the_real_axis_is_the_symmetric_limit(name):
 
 def test_euler_ray_limit_is_the_disc_chord():
     """|1 + dt lambda| <= 1 exactly for dt <= 2 |Re lambda| / |lambda|^2."""
-    from sphstudy.nonsymmetric import ray_limits
+    from sphstudy.stepping.nonsymmetric import ray_limits
 
     lam = np.array([-3.0 + 4.0j, -1.0 - 0.1j, -7.0 + 7.0j])
     np.testing.assert_allclose(ray_limits("euler", lam), -2 * lam.real / np.abs(lam) ** 2, rtol=1e-10)
@@ -164,8 +165,8 @@ def test_euler_ray_limit_is_the_disc_chord():
 
 def rotation_operator(a, b):
     """du/dt = [[a, -b], [b, a]] u: eigenvalues a +- i b, a non-symmetric 2 x 2 operator."""
-    from sphstudy import spmv
-    from sphstudy.operator import Operator
+    from sphstudy.sph import spmv
+    from sphstudy.methods.operators import Operator
     import scipy.sparse as sp
 
     A = sp.csr_matrix(np.array([[a, -b], [b, a]]))
@@ -177,8 +178,8 @@ def rotation_operator(a, b):
 def test_complex_limit_separates_bounded_from_growing(name, b):
     """The integrators realise the stated regions off the real axis: eigenvalues -10 +- i b are
     bounded at 0.99 of the ray limit and grow at 1.01 of it."""
-    from sphstudy.integrators import integrate
-    from sphstudy.nonsymmetric import dt_limit
+    from sphstudy.stepping.integrators import integrate
+    from sphstudy.stepping.nonsymmetric import dt_limit
 
     limit = dt_limit(name, np.array([-10.0 + b * 1j]))
     for fraction, grows in ((0.99, False), (1.01, True)):
@@ -193,7 +194,7 @@ def test_arnoldi_limits_match_the_dense_spectrum(monkeypatch, n, dense_below):
     n = 21 over a dense size lowered to 300) the Ritz values of largest modulus give the same
     limits as every eigenvalue, to 1e-7, on a jittered plate without ghosts (complex spectrum)."""
     import scipy.linalg
-    from sphstudy import nonsymmetric
+    from sphstudy.stepping import nonsymmetric
 
     if dense_below is not None:
         monkeypatch.setattr(nonsymmetric, "_DENSE_BELOW", dense_below)
@@ -231,8 +232,8 @@ def test_run_beyond_the_limit_is_stopped(name):
 
 def test_operator_is_not_symmetric_and_implicit_steps_solve_it():
     """Backward Euler's step solves (I - dt A) u1 = u0 + dt b through the general SuperLU path."""
-    from sphstudy.integrators import integrate
-    from sphstudy.operator import is_symmetric
+    from sphstudy.stepping.integrators import integrate
+    from sphstudy.methods.operators import is_symmetric
 
     _, _, op, _ = build(Case(n=21, jitter=0.2, seed=1, laplacian="consistent"))
     assert not is_symmetric(op.A)

@@ -4,9 +4,9 @@ product (Lagrangian SPH at strain 1e4 was estimated 100 times short)."""
 import pytest
 
 from sphstudy import Case, run_case
-from sphstudy.cost import (_STEPPED_STAGE_SECONDS, estimated_seconds, step_seconds, steps_estimate,
+from sphstudy.cases.cost import (_STEPPED_STAGE_SECONDS, estimated_seconds, step_seconds, steps_estimate,
                            stepped_stage_seconds)
-from sphstudy.integrators import INTEGRATORS
+from sphstudy.stepping.integrators import INTEGRATORS
 
 
 def _couette(**changes):

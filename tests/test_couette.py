@@ -4,11 +4,12 @@ agreement where nothing moves, the convergence of each method, and the files it 
 import numpy as np
 import pytest
 
-from sphstudy import Case, CaseError, moving_solver
-from sphstudy.names import case_from_name
-from sphstudy.progress import Progress
+from sphstudy import Case, CaseError
+from sphstudy.running import moving_solver
+from sphstudy.cases.names import case_from_name
+from sphstudy.common.progress import Progress
 from sphstudy.scenes import SCENES
-from sphstudy.solver import RunFailure, solve
+from sphstudy.running.solver import RunFailure, solve
 
 SCENE = SCENES["couette"]
 # A small, fast channel: the defaults' Gaussian at Pe = 100, to strain 1.
@@ -59,7 +60,8 @@ def test_the_patch_gives_the_channels_stability_limit(laplacian):
     """The frozen operator's limit is taken on a small periodic patch of unit spacing and diffusivity
     (dense eigenvalues), scaled by dx^2 / alpha: within 1 % of the whole channel's own (Lanczos or
     Arnoldi on the case's operator), at a sheared strain."""
-    from sphstudy import nonsymmetric, stability
+    from sphstudy.stepping import nonsymmetric
+    from sphstudy.methods import stability
 
     case = couette(n=41, laplacian=laplacian, integrator="rk4")
     problem = moving_solver.Lagrangian(case, SCENE)
@@ -119,7 +121,7 @@ def test_a_step_above_the_frozen_limit_is_refused_and_auto_stays_below_it():
 
 
 def test_a_case_file_names_its_case_and_carries_the_peclet_number(tmp_path):
-    from sphstudy.io import read_case, write_case
+    from sphstudy.files.netcdf import read_case, write_case
 
     case = couette(n=21, integrator="rk4")
     path = tmp_path / f"{case.name()}.nc"

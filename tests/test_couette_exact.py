@@ -1,8 +1,8 @@
-"""The Couette exact solution (sphstudy.couette_exact): PDE residual, conservation, images, walls."""
+"""The Couette exact solution (sphstudy.scenes.couette_exact): PDE residual, conservation, images, walls."""
 import numpy as np
 import pytest
 
-from sphstudy import couette_exact as ce
+from sphstudy.scenes import couette_exact as ce
 
 # The scene's defaults (Case's couette parameters) at the study's alpha and t_end.
 DEF = {"gamma": 1.0, "alpha": 1e-3, "sigma0": 1.0, "A": 1.0, "c0x": 10.0, "c0y": 12.5, "Lx": 20.0,

@@ -7,9 +7,9 @@ import pytest
 import scipy.sparse.linalg as spla
 
 from sphstudy.scenes.disk import GAP, circle_ghosts, disk_grid, disk_particles, shortley_weller_pairs
-from sphstudy.kernels import KERNELS
-from sphstudy.operator import assemble, assemble_full, fold, restrict, sph_pairs
-from sphstudy.particles import no_ghosts
+from sphstudy.sph.kernels import KERNELS
+from sphstudy.methods.operators import assemble, assemble_full, fold, restrict, sph_pairs
+from sphstudy.sph.particles import no_ghosts
 
 R = 5.0
 ALPHA = 2.5

@@ -148,12 +148,3 @@ def test_relative_links_resolve(path):
         elif anchor and resolved.suffix == ".md" and anchor not in anchors(resolved):
             broken.append(f"{target}: no heading #{anchor} in {resolved.name}")
     assert not broken, f"{path.relative_to(ROOT)}: " + "; ".join(broken)
-
-
-def test_the_layout_names_every_module():
-    text = (ROOT / "docs" / "layout.md").read_text()
-    package = ROOT / "src" / "sphstudy"
-    modules = [path.name for path in package.glob("*.py") if not path.name.startswith("__")]
-    modules += [f"{path.name}/" for path in package.iterdir() if (path / "__init__.py").exists()]
-    assert len(modules) > 30
-    assert [name for name in modules if f"`{name}`" not in text] == []

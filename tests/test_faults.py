@@ -17,14 +17,14 @@ import numpy as np
 import pytest
 
 from sphstudy import Case, CaseError, read_case, solve, write_case
-from sphstudy import integrators
+from sphstudy.stepping import integrators
 from sphstudy.cli import CANNOT_WRITE
-from sphstudy.integrators import integrate
-from sphstudy.io import CHECKSUM, TEMP_MARK, CorruptFile, fields_digest, leftovers, verify
-from sphstudy.progress import Progress
-from sphstudy.provenance import git_commit
-from sphstudy.solver import RunFailure, build
-from sphstudy.table import read_runs
+from sphstudy.stepping.integrators import integrate
+from sphstudy.files.netcdf import CHECKSUM, TEMP_MARK, CorruptFile, fields_digest, leftovers, verify
+from sphstudy.common.progress import Progress
+from sphstudy.common.provenance import git_commit
+from sphstudy.running.solver import RunFailure, build
+from sphstudy.study.table import read_runs
 
 SPHSTUDY = [sys.executable, "-m", "sphstudy"]
 HOST = socket.gethostname()  # in temporary files' names (a name of letters, digits, dots, dashes)
@@ -99,7 +99,7 @@ def test_chunks_give_the_single_loop_bit_for_bit(name, dt, monkeypatch):
 
 def test_progress_line_for_long_runs_only(monkeypatch):
     clock = iter([0.0, 1.0, 1.1, 2.0])
-    monkeypatch.setattr("sphstudy.progress.time.monotonic", lambda: next(clock))
+    monkeypatch.setattr("sphstudy.common.progress.time.monotonic", lambda: next(clock))
     stream = text_io.StringIO()
     progress = Progress(stream)
     progress.start(0.001, 8000)  # at 0 s
@@ -182,7 +182,7 @@ def test_no_progress_line_in_logs_or_when_quiet(monkeypatch):
 WRITER = """
 import sys
 import numpy as np
-from sphstudy.io import CaseData, Terminated, catch_termination, write_case
+from sphstudy.files.netcdf import CaseData, Terminated, catch_termination, write_case
 catch_termination()
 values = np.arange(4_000_000, dtype=float)  # 32 MB, written as 8 variables
 data = CaseData({f"v{i}": ("i", values, {}) for i in range(8)}, {"i": ("i", values, {})}, {})

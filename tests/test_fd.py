@@ -2,8 +2,9 @@
 import numpy as np
 import pytest
 
-from sphstudy import Case, CaseError, run_case, stability
-from sphstudy.solver import build
+from sphstudy import Case, CaseError, run_case
+from sphstudy.methods import stability
+from sphstudy.running.solver import build
 
 
 def test_spectrum_is_the_five_point_formula():

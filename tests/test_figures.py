@@ -1,4 +1,4 @@
-"""The figure registry (sphstudy.figures) and the figures' data and drawing (sphstudy.plots)."""
+"""The figure registry (sphstudy.study.figures) and the figures' data and drawing (sphstudy.study.drawing)."""
 from pathlib import Path
 
 import matplotlib.colors
@@ -10,25 +10,25 @@ import xarray as xr
 import yaml
 
 from sphstudy import CaseError, load_runs, load_table, write_case
-from sphstudy.configs import load_study
-from sphstudy.figures import FIGURES, figure_files
-from sphstudy.grid_optimum import optimum_frame, with_optimum
-from sphstudy.plots import MEASURED, speed_frame, timing_frame
-from sphstudy.table import build_table, make_table, write_table
+from sphstudy.study.configs import load_study
+from sphstudy.study.figures import FIGURES, figure_files
+from sphstudy.study.grid_optimum import optimum_frame, with_optimum
+from sphstudy.study.drawing import MEASURED, speed_frame, timing_frame
+from sphstudy.study.table import build_table, make_table, write_table
 
 ROOT = Path(__file__).resolve().parents[1]
 SCHEMA = ROOT / "params" / "schema.yaml"
 
 
 def test_schema_lists_the_figures_the_package_makes():
-    """The schema's names are the registry's; each registered figure is drawn by the plots function
+    """The schema's names are the registry's; each registered figure is drawn by the drawing function
     of its name and has a report caption, and no caption or drawing is left without a figure."""
-    from sphstudy import plots
+    from sphstudy.study import drawing
 
     schema = yaml.safe_load(SCHEMA.read_text())
     assert tuple(schema["properties"]["figures"]["items"]["enum"]) == tuple(FIGURES)
     assert tuple(figure_files(FIGURES, [1.0])) == tuple(FIGURES)
-    assert all(name == figure.name and callable(getattr(plots, name)) for name, figure in FIGURES.items())
+    assert all(name == figure.name and callable(getattr(drawing, name)) for name, figure in FIGURES.items())
     captions = {path.stem for path in (ROOT / "report").glob("*.rst")}
     assert captions == {*FIGURES, "workflow", "errors", "optimum", "h_opt"}
 
@@ -40,15 +40,15 @@ def test_files_of_a_figure_per_output_time():
 
 
 def test_list_table_figures(runs_folder, tmp_path):
-    from sphstudy import plots
+    from sphstudy.study import drawing
 
     table = make_table(load_runs(runs_folder), ["ghost", "dt"])
-    written = plots.make_figures(table, ["speed_vs_error", "stability_map", "error_vs_time"], None, tmp_path)
+    written = drawing.make_figures(table, ["speed_vs_error", "stability_map", "error_vs_time"], None, tmp_path)
     assert [p.name for p in written] == ["speed_vs_error.csv", "speed_vs_error.png", "stability_map.png",
                                          "error_vs_time.png"]
     assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in written if p.suffix == ".png")
     with pytest.raises(CaseError, match="fig3_error_vs_h needs a grid over h_over_dx"):
-        plots.make_figures(table, ["fig3_error_vs_h"], None, tmp_path)
+        drawing.make_figures(table, ["fig3_error_vs_h"], None, tmp_path)
 
 
 def test_pareto_front_keeps_only_undominated_cases():
@@ -72,7 +72,8 @@ def test_a_study_sweeping_only_h_over_dx_gives_its_optimum_and_figures(tmp_path,
     """Issue 11's hscan config end to end: two tiny cases run, tabled, their optimum located (one
     grid minimum: the h/dx of smaller |centre error|), and the figures its grid allows drawn
     (Fig. 3 with one panel)."""
-    from sphstudy import plots, solve
+    from sphstudy.study import drawing
+    from sphstudy import solve
 
     (tmp_path / "hscan.yaml").write_text(HSCAN)
     config = load_study(tmp_path / "hscan.yaml", schema=SCHEMA)
@@ -91,17 +92,17 @@ def test_a_study_sweeping_only_h_over_dx_gives_its_optimum_and_figures(tmp_path,
     write_table(table, tmp_path / "errors.nc", csv=tmp_path / "errors.csv",
                 optimum=tmp_path / "optimum.csv")
     assert len(pd.read_csv(tmp_path / "optimum.csv")) == len(optimum)
-    assert plots.make_figures(table, [], None, tmp_path / "figs") == []
+    assert drawing.make_figures(table, [], None, tmp_path / "figs") == []
     names = ["fig3_error_vs_h", "speed_vs_error", "stability_map"]  # what a grid over h/dx allows
-    written = plots.make_figures(load_table(tmp_path), names, None, tmp_path / "figs")
+    written = drawing.make_figures(load_table(tmp_path), names, None, tmp_path / "figs")
     assert all(png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for png in written if png.suffix == ".png")
     assert [p.name for p in written] == [f for name in names for f in FIGURES[name].files]
     # The refined optimum: its zero crossings drawn on Fig. 3 at their h/dx, its minimum not.
     pd.DataFrame({"kind": ["zero crossing", "max error minimum"], "h_over_dx": [1.234, 1.25]}).to_csv(
         tmp_path / "h_opt.csv", index=False)
     drawn = []
-    monkeypatch.setattr(plots, "_save", lambda fig, path: drawn.append(fig))
-    plots.make_figures(load_table(tmp_path), ["fig3_error_vs_h"], None, tmp_path / "figs",
+    monkeypatch.setattr(drawing, "_save", lambda fig, path: drawn.append(fig))
+    drawing.make_figures(load_table(tmp_path), ["fig3_error_vs_h"], None, tmp_path / "figs",
                        tmp_path / "h_opt.csv")
     points = {(tuple(line.get_xdata()), tuple(line.get_ydata())) for ax in drawn[0].axes for line in ax.lines}
     assert ((1.234,), (0.0,)) in points and not any(1.25 in x for x, _ in points)
@@ -136,7 +137,8 @@ def test_each_scene_runs_through_the_table_and_figures(tmp_path, scene, ghosts):
     """A tiny grid on each new scene: its case files make a table and the paper's figures; a ghost
     axis of one value leaves the contours' other panels named, not a failure. The disk's fields are
     NaN outside the circle and the table's errors finite."""
-    from sphstudy import plots, solve
+    from sphstudy.study import drawing
+    from sphstudy import solve
 
     (tmp_path / "s.yaml").write_text(
         f"name: s\ngrid:\n  h_over_dx: [1.2, 1.28]\n  ghost: {ghosts}\n"
@@ -147,7 +149,7 @@ def test_each_scene_runs_through_the_table_and_figures(tmp_path, scene, ghosts):
     table = build_table(config, tmp_path / "cases")
     assert bool(table.max_abs_error.notnull().all()) and float(table.max_abs_error.max()) < 50.0
     names = ["fig3_error_vs_h", "contours", "speed_vs_error"]
-    written = plots.make_figures(table, names, tmp_path / "cases", tmp_path / "figs")
+    written = drawing.make_figures(table, names, tmp_path / "cases", tmp_path / "figs")
     assert [p.name for p in written] == ["fig3_error_vs_h.png", "contours_t1.png", "speed_vs_error.csv",
                                          "speed_vs_error.png"]
     with xr.open_dataset(tmp_path / "cases" / f"{config.cases[0].name()}.nc") as ds:
@@ -158,7 +160,7 @@ def test_each_scene_runs_through_the_table_and_figures(tmp_path, scene, ghosts):
 def _scan(errors, ghosts=(False, True), scene="plate", n=11):
     """A table of one scan over h/dx (``errors``: {h/dx: centre error, or a list per ghost}), one
     output time, every case completed, its optimum added: the figures' data without running any."""
-    from sphstudy.case import Case
+    from sphstudy.cases.case import Case
 
     h = sorted(errors)
     values = [[list(np.atleast_1d(errors[x]))[k] for k, _ in enumerate(ghosts)] for x in h]
@@ -177,12 +179,12 @@ def _scan(errors, ghosts=(False, True), scene="plate", n=11):
 
 
 def _drawn(monkeypatch, function, *args, **kwargs):
-    """The matplotlib Figures ``function`` of sphstudy.plots builds, drawn but not saved."""
-    from sphstudy import plots
+    """The matplotlib Figures ``function`` of sphstudy.study.drawing builds, drawn but not saved."""
+    from sphstudy.study import drawing
 
     figures = []
-    monkeypatch.setattr(plots, "_save", lambda fig, path: (fig.canvas.draw(), figures.append(fig)))
-    getattr(plots, function)(*args, **kwargs)
+    monkeypatch.setattr(drawing, "_save", lambda fig, path: (fig.canvas.draw(), figures.append(fig)))
+    getattr(drawing, function)(*args, **kwargs)
     return figures
 
 
@@ -197,7 +199,7 @@ def test_lattice_factor_twin_axes_share_their_zero(monkeypatch, tmp_path):
 
 
 def _paper_lines(ax):
-    from sphstudy.plots import PAPER_H_OPT
+    from sphstudy.study.drawing import PAPER_H_OPT
 
     return [line for line in ax.lines if list(line.get_xdata()) == [PAPER_H_OPT, PAPER_H_OPT]]
 
@@ -263,9 +265,9 @@ def test_contours_name_the_optimum_only_inside_the_scan_and_leave_out_missing_pa
         monkeypatch, tmp_path, ghosts, errors, titles):
     """A grid optimum at the end of the scanned h/dx is called the scan's smallest error, not an
     optimum; panels whose case the grid lacks (no ghost = false here) are not drawn, only named."""
-    from sphstudy import plots
+    from sphstudy.study import drawing
 
-    monkeypatch.setattr(plots, "read_named_case", lambda path: _fake_case(Path(path).stem))
+    monkeypatch.setattr(drawing, "read_named_case", lambda path: _fake_case(Path(path).stem))
     (fig,) = _drawn(monkeypatch, "contours", _scan(errors, ghosts=ghosts), [tmp_path / "c.png"], tmp_path)
     assert [ax.get_title().replace("\n", " ") for ax in fig.axes] == titles
     assert ("not in the grid" in fig.get_suptitle()) == (len(titles) < 3)
@@ -287,7 +289,7 @@ def test_timing_takes_each_ghost_settings_own_optimum():
 def test_speed_vs_error_labels_the_front_only_and_at_most_30(monkeypatch, tmp_path, count, front):
     """A dense scan (2 x 121 cases, params/fine.yaml's size): only Pareto-front points carry an h/dx
     label, and never more than 30; a small front is labelled whole."""
-    from sphstudy import plots
+    from sphstudy.study import drawing
 
     h = np.round(np.linspace(0.8, 2.0, count), 3)
     table = _scan({x: [1.0 + abs(x - 1.3), 0.5 + abs(x - 1.25)] for x in h})
@@ -297,6 +299,6 @@ def test_speed_vs_error_labels_the_front_only_and_at_most_30(monkeypatch, tmp_pa
     (fig,) = _drawn(monkeypatch, "speed_vs_error", table, [tmp_path / "s.csv", tmp_path / "s.png"])
     frame = pd.read_csv(tmp_path / "s.csv")
     labels = [text for text in fig.axes[0].texts if isinstance(text, matplotlib.text.Annotation)]
-    assert 0 < len(labels) == min(frame.pareto.sum(), plots.MAX_LABELS)
+    assert 0 < len(labels) == min(frame.pareto.sum(), drawing.MAX_LABELS)
     on_front = {(row.max_abs_error, row.solve_seconds) for row in frame[frame.pareto].itertuples()}
     assert all(tuple(label.xy) in on_front for label in labels)

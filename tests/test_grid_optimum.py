@@ -1,9 +1,9 @@
-"""The optimum finder (sphstudy.grid_optimum) on synthetic curves and tables."""
+"""The optimum finder (sphstudy.study.grid_optimum) on synthetic curves and tables."""
 import numpy as np
 import pytest
 import xarray as xr
 
-from sphstudy.grid_optimum import grid_minimum, optimum_frame, with_optimum, zero_crossings
+from sphstudy.study.grid_optimum import grid_minimum, optimum_frame, with_optimum, zero_crossings
 
 
 def test_zero_crossings_of_synthetic_curves():

@@ -66,9 +66,9 @@ def test_no_module_imports_one_that_imports_it_back():
 def test_the_cycle_finder_finds_a_hidden_function_level_cycle(monkeypatch):
     """Control: a function-level import back into case (the kind that used to dodge a circle)."""
     real = imported
-    back = {"sphstudy.parameters": {"sphstudy.case"}}
+    back = {"sphstudy.common.parameters": {"sphstudy.cases.case"}}
     monkeypatch.setitem(globals(), "imported", lambda module: real(module) | back.get(module, set()))
-    assert cycle() is not None and "sphstudy.case" in cycle()
+    assert cycle() is not None and "sphstudy.cases.case" in cycle()
 
 
 @pytest.mark.parametrize("module", [m for m in MODULES if m != "sphstudy.__main__"])  # that one runs the CLI

@@ -12,12 +12,14 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 import sphstudy
-from sphstudy import Case, batch, spmv
-from sphstudy.integrators import (INTEGRATORS, Amplification, Integrator, Tableau, _euler,
+from sphstudy import Case
+from sphstudy.running import batch
+from sphstudy.sph import spmv
+from sphstudy.stepping.integrators import (INTEGRATORS, Amplification, Integrator, Tableau, _euler,
                                   _euler_start, implicit_integrators, integrate, runge_kutta)
-from sphstudy.jit_cache import JITTED_MODULES
-from sphstudy.operator import Operator
-from sphstudy.solver import build
+from sphstudy.common.jit_cache import JITTED_MODULES
+from sphstudy.methods.operators import Operator
+from sphstudy.running.solver import build
 
 EXPLICIT = [name for name, record in INTEGRATORS.items() if not record.implicit]
 RUNGE_KUTTA = [name for name, record in INTEGRATORS.items() if record.tableau is not None]
@@ -147,7 +149,8 @@ def test_cost_model_counts_right_hand_sides_per_step():
 def test_every_jitted_module_keys_the_numba_cache():
     """jit_cache.JITTED_MODULES is exactly the package's modules that compile with numba."""
     package = Path(sphstudy.__file__).parent
-    jitted = {path.name for path in package.glob("*.py") if re.search(r"^@njit", path.read_text(), re.M)}
+    jitted = {path.relative_to(package).as_posix() for path in package.rglob("*.py")
+              if re.search(r"^@njit", path.read_text(), re.M)}
     assert set(JITTED_MODULES) == jitted
 
 

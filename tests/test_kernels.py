@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from sphstudy.kernels import KERNELS
+from sphstudy.sph.kernels import KERNELS
 
 KERNEL_NAMES = sorted(KERNELS)
 H = 0.7  # cm, any positive value

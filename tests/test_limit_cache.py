@@ -11,8 +11,9 @@ import sys
 import numba
 import pytest
 
-from sphstudy import jit_cache, moving_solver
-from sphstudy.laplacians import LAPLACIANS
+from sphstudy.common import jit_cache
+from sphstudy.running import moving_solver
+from sphstudy.sph.laplacians import LAPLACIANS
 
 # Cheap arguments: the unsheared frozen patch (one dense spectrum), a small lattice.
 FROZEN = ("couette", "cubic_spline", "brookshaw", 1.0, False, "rk4", False)
@@ -23,8 +24,9 @@ LATTICE = ("rk4", "cubic_spline", "brookshaw", 1.3, 12)
 COUNTED = f"""
 import inspect, json, sys
 import numba
-from sphstudy import jit_cache, moving_solver
-from sphstudy.laplacians import LAPLACIANS
+from sphstudy.common import jit_cache
+from sphstudy.running import moving_solver
+from sphstudy.sph.laplacians import LAPLACIANS
 numba.config.CACHE_DIR = sys.argv[1]
 calls = []
 weights = LAPLACIANS["brookshaw"]

@@ -1,4 +1,4 @@
-"""Lagrangian SPH in plane Couette flow (sphstudy.moving): the periodic cell list against scipy's
+"""Lagrangian SPH in plane Couette flow (sphstudy.motion.moving): the periodic cell list against scipy's
 periodic kd-tree, the Verlet list's schedule against a list rebuilt at every stage (and a control
 that a too long interval is caught), the numba kernels against the numpy ones, Brookshaw's
 conservation and direction, the consistent Laplacian's exactness on quadratics at sheared positions,
@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from sphstudy import moving as mv
-from sphstudy.kernels import KERNELS
+from sphstudy.motion import moving as mv
+from sphstudy.sph.kernels import KERNELS
 from sphstudy.scenes.couette import channel_particles
 
 H, N_ROWS, GAMMA, H_OVER_DX, ALPHA = 5.0, 21, 0.8, 1.25, 1.3

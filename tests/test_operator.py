@@ -2,12 +2,13 @@
 import numpy as np
 import pytest
 
-from sphstudy.kernels import KERNELS
-from sphstudy.neighbours import pairs_within
-from sphstudy.operator import assemble, assemble_full
-from sphstudy.particles import dirichlet, wall_images, lattice, no_ghosts
-from sphstudy import cost, spmv
-from sphstudy.lattice_factor import lattice_factor
+from sphstudy.sph.kernels import KERNELS
+from sphstudy.sph.neighbours import pairs_within
+from sphstudy.methods.operators import assemble, assemble_full
+from sphstudy.sph.particles import dirichlet, wall_images, lattice, no_ghosts
+from sphstudy.cases import cost
+from sphstudy.sph import spmv
+from sphstudy.study.lattice_factor import lattice_factor
 
 KERNEL = KERNELS["cubic_spline"]
 
@@ -108,7 +109,7 @@ def test_stencil_split_product_equals_sparse_product(ghost):
 @pytest.mark.parametrize("h_over_dx", [0.6, 1.28, 2.0, 3.0])
 @pytest.mark.slow
 def test_lanczos_extremes_match_dense_eigenvalues(h_over_dx):
-    from sphstudy.stability import lanczos_extreme
+    from sphstudy.methods.stability import lanczos_extreme
     import scipy.linalg
 
     lat, ghosts, h = build(n=31, h_over_dx=h_over_dx)
@@ -123,7 +124,7 @@ def test_lanczos_extremes_match_dense_eigenvalues(h_over_dx):
 def test_a_method_refuses_the_parameters_it_does_not_declare(name, value):
     """FD lists no kernel parameters: a value other than its fixed one (or the default) is refused."""
     from sphstudy import Case, CaseError
-    from sphstudy.operator import METHODS
+    from sphstudy.methods.operators import METHODS
 
     assert name in METHODS["sph"].uses and name not in METHODS["fd"].uses
     Case(method="sph", **{name: value})
@@ -137,7 +138,7 @@ def test_each_method_record_builds_its_operator_and_estimates_its_neighbours(met
     """A record's ``build`` gives the interior operator; its neighbour estimate (the memory
     estimate's) is the mean interior neighbour count within 10 % (fewer next to walls without ghosts)."""
     from sphstudy import Case
-    from sphstudy.operator import METHODS, Operator
+    from sphstudy.methods.operators import METHODS, Operator
 
     case = Case(method=method, n=21, **settings)
     lat, op, ghosts = METHODS[method].build(case)

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from sphstudy import workers
+from sphstudy.common import workers
 
 pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").exists(),
                                 reason="reads process states from /proc")
@@ -124,7 +124,7 @@ def test_a_batch_of_one_process_ends_when_snakemake_is_killed_above_its_shell(tm
 @pytest.mark.slow
 def test_control_the_same_batch_without_the_watcher_computes_on(tmp_path):
     # The batch's work through the API (no command, no watcher): the tests above can fail.
-    code = f"from sphstudy.batch import run; run([{str(tmp_path / f'{CASE}.nc')!r}])"
+    code = f"from sphstudy.running.batch import run; run([{str(tmp_path / f'{CASE}.nc')!r}])"
     command = _as_snakemake_runs_it([sys.executable, "-c", code], tmp_path / "log")
     assert _job_after_starter_killed(command, lambda job: _cpu_seconds(job) > 3, wait=3)
 

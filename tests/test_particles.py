@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from sphstudy.particles import dirichlet, wall_images, lattice
+from sphstudy.sph.particles import dirichlet, wall_images, lattice
 
 # 5 x 5 particles on [0, 4]^2: dx = 1. Reach 2.56 (h/dx = 1.28) images the two columns / rows
 # nearest each wall: 2 x 5 per wall (the rows on the other walls included) and 2 x 2 per corner.

@@ -1,5 +1,5 @@
 """Moving particles in a box periodic in x and y, carried by the Taylor-Green cellular flow
-(sphstudy.moving): the doubly periodic cell list against scipy's periodic kd-tree, Brookshaw's
+(sphstudy.motion.moving): the doubly periodic cell list against scipy's periodic kd-tree, Brookshaw's
 conservation and the consistent Laplacian's exactness on quadratics at positions the flow has
 disordered (and their invariance under a shift across the wrap), the velocity against its stream
 function, the displacement-triggered list against one rebuilt at every stage (and a control that a
@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from sphstudy import moving as mv
-from sphstudy.integrators import runge_kutta
-from sphstudy.kernels import KERNELS
-from sphstudy.laplacians import brookshaw_pairs
-from sphstudy.lattice_factor import lattice_factor
+from sphstudy.motion import moving as mv
+from sphstudy.stepping.integrators import runge_kutta
+from sphstudy.sph.kernels import KERNELS
+from sphstudy.sph.laplacians import brookshaw_pairs
+from sphstudy.study.lattice_factor import lattice_factor
 
 N, L, H_OVER_DX, ALPHA, U0 = 32, 8.0, 1.25, 1.3, 1.0
 DX = L / N

@@ -4,7 +4,7 @@ import sys
 from pathlib import Path
 
 
-from sphstudy import provenance
+from sphstudy.common import provenance
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -19,7 +19,7 @@ def test_a_build_from_a_checkout_records_its_commit(tmp_path):
     package, and the built copy, imported away from any checkout, reports it."""
     subprocess.run([sys.executable, "setup.py", "-q", "build_py", "--build-lib", str(tmp_path / "site")],
                    cwd=ROOT, check=True, capture_output=True)
-    result = subprocess.run([sys.executable, "-c", "import sphstudy, sphstudy.provenance as p; "
+    result = subprocess.run([sys.executable, "-c", "import sphstudy, sphstudy.common.provenance as p; "
                              "print(sphstudy.__file__); print(p.git_commit())"],
                             cwd=tmp_path, env={"PATH": "/usr/bin:/bin", "PYTHONPATH": str(tmp_path / "site")},
                             capture_output=True, text=True, check=True)

@@ -6,8 +6,8 @@ import pytest
 import xarray as xr
 
 from sphstudy import Case, CaseError
-from sphstudy.lattice_factor import lattice_factor, lattice_factor_error
-from sphstudy.refine_optimum import XTOL, brackets, final_errors, optimise
+from sphstudy.study.lattice_factor import lattice_factor, lattice_factor_error
+from sphstudy.study.refine_optimum import XTOL, brackets, final_errors, optimise
 
 GRID = [0.9, 1.0, 1.1, 1.2, 1.25, 1.3, 1.4, 1.5, 1.6]
 
@@ -62,7 +62,7 @@ def test_brackets_skip_failed_cases_and_keep_the_minimum_inside():
 
 
 def test_optimise_needs_an_h_over_dx_axis(tmp_path, capsys, monkeypatch):
-    from sphstudy import table as tables
+    from sphstudy.study import table as tables
     from sphstudy.cli import main
 
     table = study_table().isel(h_over_dx=0, drop=True)

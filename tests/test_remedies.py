@@ -1,4 +1,4 @@
-"""Remedies for disordered particles (sphstudy.remedies). Remeshing: M4''s lattice moments and
+"""Remedies for disordered particles (sphstudy.motion.remedies). Remeshing: M4''s lattice moments and
 derivative, the plain scatter's exact conservation of heat and first moments, uniform fields kept
 by the normalised and label schemes (and not by the plain one), the label scheme's identity on
 the lattice and agreement with the plain scatter under rigid translation, its order measured from
@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from sphstudy import remedies as rm
-from sphstudy.kernels import KERNELS
-from sphstudy.moving import KERNEL_FLAGS
+from sphstudy.motion import remedies as rm
+from sphstudy.sph.kernels import KERNELS
+from sphstudy.motion.moving import KERNEL_FLAGS
 
 L = 20.0
 K = 2.0 * np.pi / L

@@ -6,8 +6,9 @@ import signal
 import pytest
 import xarray as xr
 
-from sphstudy import batch, load_table
-from sphstudy.configs import load_study
+from sphstudy.running import batch
+from sphstudy import load_table
+from sphstudy.study.configs import load_study
 from snakemake_runs import snakemake, stopped_snakemake
 from test_workflow import FIRST, planned_jobs, planned_outputs
 

@@ -6,9 +6,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sphstudy import Case, CaseError, cost
-from sphstudy import couette_exact as ce
-from sphstudy.solver import solve
+from sphstudy import Case, CaseError
+from sphstudy.cases import cost
+from sphstudy.scenes import couette_exact as ce
+from sphstudy.running.solver import solve
 
 
 # -- 1. the wall term's work does not grow with the images that overlap ---------------------------
@@ -128,8 +129,8 @@ def test_the_co_moving_grid_over_1e8_steps_is_refused():
 # -- 3. refused at planning: a period shorter than three supports, a spot narrower than dx --------
 
 def test_a_period_under_three_supports_is_refused_where_the_run_would_fail():
-    from sphstudy.kernels import KERNELS
-    from sphstudy.moving import ShearedRowsHeat
+    from sphstudy.sph.kernels import KERNELS
+    from sphstudy.motion.moving import ShearedRowsHeat
     from sphstudy.scenes.couette import channel_particles
 
     # n = 21: dx = 1 cm, h = 1.25 cm, support 2.5 cm, 3 supports 7.5 cm: Lx = 8 runs, Lx = 7 cannot.
@@ -225,7 +226,7 @@ def _with_dimensions_renamed(source, target, renamed):
 def test_dimensions_swapped_break_the_seal(couette_file, tmp_path):
     import netCDF4
 
-    from sphstudy.io import CorruptFile, verify
+    from sphstudy.files.netcdf import CorruptFile, verify
 
     path = couette_file[0]
     swapped = _with_dimensions_renamed(path, tmp_path / path.name, {"x": "y", "y": "x"})
@@ -242,7 +243,7 @@ def test_dimensions_swapped_break_the_seal(couette_file, tmp_path):
 def test_a_file_sealed_without_its_dimensions_is_an_older_seal(couette_file, tmp_path):
     import netCDF4
 
-    from sphstudy.io import CHECKSUM, CorruptFile, content_digest, verify
+    from sphstudy.files.netcdf import CHECKSUM, CorruptFile, content_digest, verify
 
     path = _copy(couette_file[0], tmp_path)
     with netCDF4.Dataset(path, "a") as nc:
@@ -255,7 +256,7 @@ def test_a_file_sealed_without_its_dimensions_is_an_older_seal(couette_file, tmp
 def _resealed(path, **attrs):
     import netCDF4
 
-    from sphstudy.io import seal
+    from sphstudy.files.netcdf import seal
 
     with netCDF4.Dataset(path, "a") as nc:
         nc.setncatts(attrs)
@@ -268,7 +269,7 @@ def _resealed(path, **attrs):
 def test_a_derived_value_resealed_wrong_is_refused_by_table_and_info(couette_file, tmp_path, capsys,
                                                                      name, value, given):
     from sphstudy.cli import main
-    from sphstudy.table import StudyFileError, read_runs
+    from sphstudy.study.table import StudyFileError, read_runs
 
     path, case = couette_file
     assert float(read_runs([path])[name].iloc[0]) == pytest.approx(float(given))
@@ -283,7 +284,7 @@ def test_a_derived_value_resealed_wrong_is_refused_by_table_and_info(couette_fil
 
 def test_info_refuses_a_file_that_holds_another_case_than_its_name(couette_file, tmp_path, capsys):
     from sphstudy.cli import main
-    from sphstudy.table import StudyFileError, read_runs
+    from sphstudy.study.table import StudyFileError, read_runs
 
     path, case = couette_file
     other = case.replace(alpha=1e-2)
@@ -303,7 +304,7 @@ def test_malformed_grids_are_one_line(tmp_path, capsys, grids):
     import yaml
 
     from sphstudy.cli import main
-    from sphstudy.configs import ConfigError, load_study
+    from sphstudy.study.configs import ConfigError, load_study
 
     config = {"name": "g", "fixed": {"t_end": 1.0}, "grids": grids}
     with pytest.raises(ConfigError, match=r"^grids = .*: must be a list of grids, each a mapping"):
@@ -316,7 +317,7 @@ def test_malformed_grids_are_one_line(tmp_path, capsys, grids):
 
 
 def test_optimise_quoted_false_is_refused_not_read_as_true():
-    from sphstudy.configs import ConfigError, load_study
+    from sphstudy.study.configs import ConfigError, load_study
 
     config = {"name": "o", "grid": {"h_over_dx": [1.1, 1.2]}, "fixed": {"n": 11, "t_end": 1.0}}
     assert load_study({**config, "optimise": False}).optimise is False
@@ -327,7 +328,7 @@ def test_optimise_quoted_false_is_refused_not_read_as_true():
 
 def test_an_output_the_system_refuses_is_named_before_the_work(tmp_path, capsys, monkeypatch):
     """/proc takes no file, though its permission bits let root write (os.access says yes)."""
-    from sphstudy import refine_optimum
+    from sphstudy.study import refine_optimum
     from sphstudy.cli import main
 
     monkeypatch.setattr(refine_optimum, "optimise", lambda *a: pytest.fail("the work started"))
@@ -343,7 +344,7 @@ def test_an_output_the_system_refuses_is_named_before_the_work(tmp_path, capsys,
 
 
 def test_a_nested_write_that_fails_is_named_itself(tmp_path):
-    from sphstudy.io import atomic_path
+    from sphstudy.files.netcdf import atomic_path
 
     with pytest.raises(OSError) as caught:
         with atomic_path(tmp_path / "errors.nc") as outer:
@@ -359,7 +360,8 @@ def test_optimise_keeps_its_work_when_the_write_fails(tmp_path, capsys, monkeypa
 
     import pandas as pd
 
-    from sphstudy import io, refine_optimum, table
+    from sphstudy.files import netcdf
+    from sphstudy.study import refine_optimum, table
     from sphstudy.cli import CANNOT_WRITE, main
 
     @contextlib.contextmanager
@@ -369,7 +371,7 @@ def test_optimise_keeps_its_work_when_the_write_fails(tmp_path, capsys, monkeypa
 
     monkeypatch.setattr(table, "load_table", lambda path: None)
     monkeypatch.setattr(refine_optimum, "optimise", lambda *a: pd.DataFrame({"h_opt": [1.2837]}))
-    monkeypatch.setattr(io, "atomic_path", full_disk)
+    monkeypatch.setattr(netcdf, "atomic_path", full_disk)
     assert main(["optimise", str(tmp_path), "-o", str(tmp_path / "h_opt.csv")]) == CANNOT_WRITE
     out, err = capsys.readouterr()
     assert "1.2837" in out
@@ -381,12 +383,12 @@ def test_ctrl_c_while_the_command_starts_is_one_line(tmp_path):
     import sys
 
     # Ctrl-C arrives while the package imports (about a second of numba, scipy): raised here when
-    # the import reaches sphstudy.batch, deterministically.
+    # the import reaches sphstudy.running.batch, deterministically.
     script = """
 import runpy, sys
 class CtrlC:
     def find_spec(self, name, path, target=None):
-        if name == "sphstudy.batch":
+        if name == "sphstudy.running.batch":
             raise KeyboardInterrupt
 sys.meta_path.insert(0, CtrlC())
 sys.argv = ["sphstudy", "run", "--n", "11", "-o", sys.argv[1]]
@@ -402,8 +404,8 @@ runpy.run_module("sphstudy", run_name="__main__", alter_sys=True)
 def test_a_missing_case_file_the_contours_need_is_named(tmp_path, capsys):
     from sphstudy import run_case, write_case
     from sphstudy.cli import main
-    from sphstudy.configs import load_study
-    from sphstudy.io import CorruptFile, verify
+    from sphstudy.study.configs import load_study
+    from sphstudy.files.netcdf import CorruptFile, verify
 
     config = tmp_path / "tiny.yaml"
     config.write_text("name: tiny\ngrid: {h_over_dx: [1.1, 1.2], ghost: [true, false]}\n"
@@ -448,7 +450,7 @@ for path in libraries:
 def test_a_figure_for_other_scenes_is_refused_at_planning():
     """A figure declares the scenes it is drawn for: the plate's timing on a Couette study, or the
     Peclet figure on a plate study, stop the planning with one line naming the figure."""
-    from sphstudy.configs import ConfigError, load_study
+    from sphstudy.study.configs import ConfigError, load_study
 
     couette = {"name": "x", "grid": {"n": [21]}, "fixed": {"scene": "couette", "alpha": 0.001, "t_end": 1.0}}
     for config, figure in ((couette, "lattice_factor"), ({"name": "y", "grid": {"n": [11]}}, "error_vs_peclet")):

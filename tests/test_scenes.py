@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from sphstudy import Case, CaseError, solve
-from sphstudy.particles import convective, insulated, lattice, wall_images
+from sphstudy.sph.particles import convective, insulated, lattice, wall_images
 from sphstudy.scenes import SCENE_PARAMETERS, SCENES
 
 SOURCE = Path(__file__).resolve().parents[1] / "src" / "sphstudy"
@@ -120,7 +120,7 @@ def test_nothing_outside_a_scene_entry_names_it():
     """A new scene is one module under scenes/ and one entry in SCENES: no module outside scenes/
     quotes a scene's name, nor reads a scene-specific parameter (they reach the code through the
     scene's methods)."""
-    others = [path for path in SOURCE.glob("*.py") if path.name != "scenes.py"]
+    others = [path for path in SOURCE.rglob("*.py") if "scenes" not in path.relative_to(SOURCE).parts]
     for path in others:
         text = path.read_text()
         for name in SCENES:
@@ -133,8 +133,9 @@ def test_nothing_outside_a_scene_entry_names_it():
 def test_an_operator_with_a_mode_that_does_not_decay_is_refused(monkeypatch):
     """An explicit limit of 0 (an eigenvalue with real part >= 0) refuses the case with a failure
     record saying why, under a given dt and under dt = auto alike, instead of dividing by it."""
-    from sphstudy import solver, stability
-    from sphstudy.solver import RunFailure
+    from sphstudy.running import solver
+    from sphstudy.methods import stability
+    from sphstudy.running.solver import RunFailure
 
     analyse = stability.analyse
 

@@ -5,11 +5,12 @@ import io
 
 import pytest
 
-from sphstudy import batch, load_table
-from sphstudy.configs import load_study
-from sphstudy.figures import FIGURES
-from sphstudy.plots import make_figures, timing_frame
-from sphstudy.table import TABLE_TITLE, build_table, write_table
+from sphstudy.running import batch
+from sphstudy import load_table
+from sphstudy.study.configs import load_study
+from sphstudy.study.figures import FIGURES
+from sphstudy.study.drawing import make_figures, timing_frame
+from sphstudy.study.table import TABLE_TITLE, build_table, write_table
 from snakemake_runs import snakemake
 
 # The figures of a plate study over h_over_dx and ghost.

@@ -5,14 +5,16 @@ import math
 import numpy as np
 import pytest
 
-from sphstudy import Case, CaseError, cost, stability
-from sphstudy.names import case_from_name
-from sphstudy.kernels import KERNELS
-from sphstudy.operator import assemble, sph_method, sph_pairs
-from sphstudy.particles import dirichlet, lattice, no_ghosts, wall_images
+from sphstudy import Case, CaseError
+from sphstudy.cases import cost
+from sphstudy.methods import stability
+from sphstudy.cases.names import case_from_name
+from sphstudy.sph.kernels import KERNELS
+from sphstudy.methods.operators import assemble, sph_method, sph_pairs
+from sphstudy.sph.particles import dirichlet, lattice, no_ghosts, wall_images
 from sphstudy.scenes import SCENES
-from sphstudy.smoothing import blend, smoothing_lengths
-from sphstudy.solver import build
+from sphstudy.methods.smoothing import blend, smoothing_lengths
+from sphstudy.running.solver import build
 
 KERNEL = KERNELS["cubic_spline"]
 ALPHA = 2.5

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from sphstudy import Case, run_case
-from sphstudy.lattice_factor import lattice_factor_error
+from sphstudy.study.lattice_factor import lattice_factor_error
 
 
 @pytest.mark.slow

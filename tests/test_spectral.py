@@ -1,4 +1,4 @@
-"""The spectral reference of the cellular scene (sphstudy.spectral) against independent checks: the
+"""The spectral reference of the cellular scene (sphstudy.methods.spectral) against independent checks: the
 stencil against numpy's FFT product, the initial coefficients against sampled Gaussians, pure
 diffusion against the exact diffusing Gaussian, the PDE residual at random points (and a wrong
 velocity failing it), conservation, self-convergence in N and dt, and the evaluation against the
@@ -9,7 +9,7 @@ import tracemalloc
 import numpy as np
 import pytest
 
-from sphstudy import spectral as sp
+from sphstudy.methods import spectral as sp
 
 L, U0, ALPHA, SIGMA0, C0X, C0Y = 20.0, 1.0, 0.02, 1.5, 5.0, 7.5  # small, well resolved at N = 128
 K0 = 2.0 * math.pi / L

@@ -9,15 +9,16 @@ import scipy.sparse as sp
 import xarray as xr
 from hypothesis import given, settings, strategies as st
 
-from sphstudy import Case, CaseError, run_case, stability
+from sphstudy import Case, CaseError, run_case
+from sphstudy.methods import stability
 from sphstudy.cli import FAILED, case_from_args, parser
-from sphstudy.integrators import INTEGRATORS, integrate
-from sphstudy.kernels import KERNELS
-from sphstudy.names import cli_args
-from sphstudy.operator import Operator
-from sphstudy.particles import lattice
-from sphstudy.solver import RunFailure, build
-from sphstudy import spmv
+from sphstudy.stepping.integrators import INTEGRATORS, integrate
+from sphstudy.sph.kernels import KERNELS
+from sphstudy.cases.names import cli_args
+from sphstudy.methods.operators import Operator
+from sphstudy.sph.particles import lattice
+from sphstudy.running.solver import RunFailure, build
+from sphstudy.sph import spmv
 
 EXPLICIT = [name for name, record in INTEGRATORS.items() if not record.implicit]
 

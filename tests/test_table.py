@@ -1,4 +1,4 @@
-"""The run loader and the table (sphstudy.table): one row per case and time, grids and lists,
+"""The run loader and the table (sphstudy.study.table): one row per case and time, grids and lists,
 mixed code versions, rows at each case's own times, outcomes, all-or-none writes."""
 import dataclasses
 from pathlib import Path
@@ -9,7 +9,7 @@ import pytest
 import xarray as xr
 
 from sphstudy import Case, load_runs, load_table
-from sphstudy.table import (OUTCOME_COLUMNS, at_t_end, case_axes, final_rows, make_table, outcome,
+from sphstudy.study.table import (OUTCOME_COLUMNS, at_t_end, case_axes, final_rows, make_table, outcome,
                             write_table)
 
 
@@ -96,7 +96,7 @@ def test_outcome_of_a_completed_run_that_overshoots(overshoot, error, expected):
     overshoot, whatever the error at t_end."""
     frame = pd.DataFrame({"status": ["completed"], "max_abs_error": [error],
                           "max_overshoot": [overshoot], "band_low": [0.0], "band_high": [100.0]})
-    from sphstudy.plots import OUTCOME_STYLE
+    from sphstudy.study.drawing import OUTCOME_STYLE
 
     assert outcome(frame).tolist() == [expected] and expected in OUTCOME_STYLE
 

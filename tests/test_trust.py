@@ -10,15 +10,15 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from sphstudy import Case, CaseError, write_case
-from sphstudy.case import MAX_NAME_BYTES, PARAMETERS
+from sphstudy.cases.case import MAX_NAME_BYTES, PARAMETERS
 from sphstudy.cli import case_from_args, main, parser
-from sphstudy.configs import load_study
-from sphstudy.io import CHECKSUM, FIELDS_ONLY_CHECKSUM, CorruptFile, content_digest, fields_digest, verify
-from sphstudy.kernels import KERNELS
-from sphstudy.names import case_from_name, cli_args
+from sphstudy.study.configs import load_study
+from sphstudy.files.netcdf import CHECKSUM, FIELDS_ONLY_CHECKSUM, CorruptFile, content_digest, fields_digest, verify
+from sphstudy.sph.kernels import KERNELS
+from sphstudy.cases.names import case_from_name, cli_args
 from sphstudy.scenes import SCENES
-from sphstudy.solver import case_attributes
-from sphstudy.table import StudyFileError, build_table, load_runs, read_runs
+from sphstudy.running.solver import case_attributes
+from sphstudy.study.table import StudyFileError, build_table, load_runs, read_runs
 
 
 def _record(case, path, **attrs):
@@ -76,7 +76,7 @@ def test_an_attribute_edited_and_resealed_is_still_caught_by_the_name(tmp_path):
 
 
 def test_a_case_file_swapped_under_another_name_is_not_drawn(tmp_path):
-    from sphstudy.table import read_named_case
+    from sphstudy.study.table import read_named_case
     disk = Case(scene="disk", **TINY)
     path = _record(Case(**TINY), tmp_path / f"{disk.name()}.nc")
     with pytest.raises(StudyFileError) as caught:
@@ -95,7 +95,7 @@ def test_two_files_of_one_case_are_one_line(tmp_path):
     case = Case(**TINY)
     _record(case, tmp_path / f"{case.name()}.nc")
     (tmp_path / "copy.nc").symlink_to(tmp_path / f"{case.name()}.nc")
-    from sphstudy.table import make_table
+    from sphstudy.study.table import make_table
     with pytest.raises(StudyFileError) as caught:
         make_table(load_runs(tmp_path), ["n"])
     _one_line(str(caught.value), "copy.nc", "same case")
@@ -289,7 +289,7 @@ def test_the_consistent_laplacian_needs_the_diagonal_neighbours(kernel):
 def test_planning_refuses_the_consistent_fits_the_run_would(kernel, ghost, monkeypatch):
     # Just above the reach the fit is ill conditioned for a while (each kernel for another while):
     # a case is refused when it is made exactly where building its operator would refuse it.
-    from sphstudy.solver import build
+    from sphstudy.running.solver import build
 
     def verdict(make):
         try:
@@ -328,7 +328,7 @@ def test_a_name_too_long_for_a_file_is_refused_and_the_longest_allowed_is_writte
         pytest.fail("no name was too long")
     assert len(longest.name().encode()) <= MAX_NAME_BYTES
     host_name = "h" * 64  # the longest host name: the temporary suffix is cut to a bound
-    import sphstudy.io as io
+    import sphstudy.files.netcdf as io
     assert len(io._HOST) <= io.HOST_CHARS and len(host_name) > io.HOST_CHARS
     path = _record(longest, tmp_path / f"{longest.name()}.nc")
     assert case_from_name(path.stem) == longest
@@ -358,7 +358,7 @@ def test_figures_refuse_a_refined_csv_that_is_not_one(tmp_path, capsys, content)
 
 def _no_bracket_table(tmp_path):
     """A sealed study table over h/dx of failure records: no errors, so no bracket."""
-    from sphstudy.table import write_table
+    from sphstudy.study.table import write_table
     study = load_study({"name": "t", "grid": {"h_over_dx": [1.0, 1.2]},
                         "fixed": {**TINY, "times": [0.5]}})
     for case in study.cases:
@@ -370,7 +370,7 @@ def _no_bracket_table(tmp_path):
 @pytest.mark.parametrize("where", ["folder", "read-only folder", "under a file"])
 def test_optimise_refuses_its_output_before_any_run(tmp_path, capsys, monkeypatch, where):
     import sphstudy.cli
-    from sphstudy import refine_optimum
+    from sphstudy.study import refine_optimum
     table = _no_bracket_table(tmp_path)
     (tmp_path / "file.txt").write_text("x")
     output = {"folder": tmp_path, "read-only folder": tmp_path / "h_opt.csv",

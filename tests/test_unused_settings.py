@@ -7,9 +7,9 @@ import pandas as pd
 import pytest
 
 from sphstudy import Case, load_runs, run_case, write_case
-from sphstudy.configs import load_study
-from sphstudy.plots import _distinguishing, _label, scheme_label, speed_frame
-from sphstudy.table import build_table, load_table, make_table, write_table
+from sphstudy.study.configs import load_study
+from sphstudy.study.drawing import _distinguishing, _label, scheme_label, speed_frame
+from sphstudy.study.table import build_table, load_table, make_table, write_table
 
 TINY = {"n": 11, "t_end": 0.02, "dt": 0.01, "times": (0.01, 0.02)}
 

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 import sphstudy
-from sphstudy.cost import THREADED_STEP_SECONDS, step_seconds, threads_for
+from sphstudy.cases.cost import THREADED_STEP_SECONDS, step_seconds, threads_for
 
 # A parent that starts two workers which write their pids and then sleep far longer than the test.
 _PARENT = textwrap.dedent("""
@@ -23,7 +23,7 @@ _PARENT = textwrap.dedent("""
         time.sleep(600)
 
     if sys.argv[2] == "watched":
-        from sphstudy.workers import in_processes
+        from sphstudy.common.workers import in_processes
         list(in_processes(task, [0, 1], 2))
     else:  # the control: joblib's workers as they are
         from joblib import Parallel, delayed

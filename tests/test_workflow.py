@@ -15,9 +15,11 @@ import pytest
 import xarray as xr
 import yaml
 
-from sphstudy import Case, batch, figures, load_table
-from sphstudy.configs import load_study
-from sphstudy.solver import solve
+from sphstudy import Case, load_table
+from sphstudy.running import batch
+from sphstudy.study import figures
+from sphstudy.study.configs import load_study
+from sphstudy.running.solver import solve
 from snakemake_runs import ENV, ROOT, SNAKEMAKE, snakemake, stopped_snakemake
 
 
@@ -403,7 +405,7 @@ SITECUSTOMIZE = '''
 import os
 if os.environ.get("SPHSTUDY_TEST_FAIL"):  # the case to fail, by name, with an unexpected error
     import pathlib
-    from sphstudy import batch
+    from sphstudy.running import batch
     real = batch._solve_and_write
     def _fail(path, threads, allow_large):
         if pathlib.Path(path).stem == os.environ["SPHSTUDY_TEST_FAIL"]:

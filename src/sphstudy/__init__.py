@@ -1,11 +1,11 @@
 """sphstudy: SPH transient heat conduction on a plate, and the smoothing-length study around it."""
-__version__ = "0.3.0"
+from .common.provenance import VERSION as __version__
 
 # Every name is imported on first use (PEP 562): ``import sphstudy`` (as the Snakefile does to plan a
 # study) loads neither numba nor scipy, and a single run never imports the study's pandas and xarray.
-_MODULES = {"Case": "case", "CaseError": "case", "CaseData": "io", "read_case": "io",
-            "write_case": "io", "run_case": "solver", "solve": "solver", "load_runs": "table",
-            "load_table": "table"}
+_MODULES = {"Case": "cases.case", "CaseError": "cases.case", "CaseData": "files.netcdf",
+            "read_case": "files.netcdf", "write_case": "files.netcdf", "run_case": "running.solver",
+            "solve": "running.solver", "load_runs": "study.table", "load_table": "study.table"}
 
 __all__ = [*_MODULES, "__version__"]
 

@@ -14,16 +14,17 @@ import signal
 import sys
 from pathlib import Path
 
-from . import workers  # noqa: F401  (first: pins BLAS's threads before numpy loads BLAS)
-from . import batch, refine_optimum
-from .case import PARAMETERS, Case
-from .cost import threads_for, usable_cores
-from .jit_cache import CacheUnwritable
-from .parameters import CaseError, Choice, Flag, Times, cli_option
-from .workers import use_threads
-from .figures import FIGURES, PAPER_FIGURES
-from .io import (NAME_MAX, TEMP_MARK, BadOutput, CannotWrite, CorruptFile, Terminated,  # noqa: F401
-                 catch_termination, check_folder, check_output)
+from .common import workers  # noqa: F401  (first: pins BLAS's threads before numpy loads BLAS)
+from .running import batch
+from .study import refine_optimum
+from .cases.case import PARAMETERS, Case
+from .cases.cost import threads_for, usable_cores
+from .common.jit_cache import CacheUnwritable
+from .common.parameters import CaseError, Choice, Flag, Times, cli_option
+from .common.workers import use_threads
+from .study.figures import FIGURES, PAPER_FIGURES
+from .files.netcdf import (NAME_MAX, TEMP_MARK, BadOutput, CannotWrite, CorruptFile, Terminated,  # noqa: F401
+                           catch_termination, check_folder, check_output)
 
 # Exit status of a run that was refused (dt above the stability limit) or stopped as unstable.
 FAILED = 3
@@ -142,9 +143,9 @@ def summary(data):
 
 
 def _run(args):
-    from .io import write_case  # heavy imports only once the input is known to be good
-    from .progress import Progress
-    from .solver import RunFailure, solve
+    from .files.netcdf import write_case  # heavy imports only once the input is known to be good
+    from .common.progress import Progress
+    from .running.solver import RunFailure, solve
 
     case = case_from_args(args)
     output = args.output if args.output is not None else Path("results") / f"{case.name()}.nc"
@@ -172,8 +173,8 @@ def _run(args):
 
 def _reference(args):
     workers.end_with_starter()  # a job that computes in its own process: it ends with Snakemake
-    from . import reference  # heavy imports only once the input is known to be good
-    from .names import case_from_name
+    from .running import reference  # heavy imports only once the input is known to be good
+    from .cases.names import case_from_name
 
     case = case_from_name(args.name, allow_large=True)
     check_output("-o", args.output)
@@ -219,9 +220,9 @@ def _is_output(path, outputs):
 
 
 def _table(args):
-    from .configs import load_study
-    from .grid_optimum import optimum_frame
-    from .table import build_table, extra_table, write_table
+    from .study.configs import load_study
+    from .study.grid_optimum import optimum_frame
+    from .study.table import build_table, extra_table, write_table
 
     config = load_study(args.config)
     outputs = {"-o": args.output, "--csv": args.csv, "--optimum": args.optimum}
@@ -240,8 +241,8 @@ def _table(args):
 
 
 def _figures(args):
-    from . import plots
-    from .table import load_table
+    from .study import drawing
+    from .study.table import load_table
 
     names = PAPER_FIGURES if args.only is None else args.only
     check_folder("-o", args.output)
@@ -254,7 +255,7 @@ def _figures(args):
     folder = Path(args.table) if Path(args.table).is_dir() else Path(args.table).parent
     cases = args.cases if args.cases is not None else folder / "cases"
     written = []
-    write_output(lambda: written.extend(plots.make_figures(table, names, cases, args.output,
+    write_output(lambda: written.extend(drawing.make_figures(table, names, cases, args.output,
                                                            args.refined)),
                  [args.output])
     for path in written:
@@ -307,7 +308,7 @@ def _info(args):
     import netCDF4
     import numpy as np
 
-    from .io import CHECKSUM, verify
+    from .files.netcdf import CHECKSUM, verify
 
     path = Path(args.file)
     if path.is_dir():
@@ -361,7 +362,7 @@ def _info(args):
 def _check_as_table(path, attrs):
     """What ``sphstudy table`` checks of a sealed case file beyond its seal (raises CorruptFile in
     one line): valid parameters, the case its file name says, attributes that derive from them."""
-    from .table import check_derived, check_holds
+    from .study.table import check_derived, check_holds
 
     try:
         case = Case(**{name: attrs[name] for name in PARAMETERS if name in attrs})  # as _info reads it
@@ -391,7 +392,7 @@ def _text(value):
 
 def _clean(args):
     """Remove (or with --dry-run list) the temporary files that interrupted writes left."""
-    from .io import leftovers
+    from .files.netcdf import leftovers
 
     if str(args.folder) == "":
         raise BadOutput("'': an empty path; give a folder (. for the current one)")

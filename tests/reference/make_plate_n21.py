@@ -3,7 +3,7 @@
 Run:  PYTHONPATH=src python tests/reference/make_plate_n21.py
 
 Every (h_over_dx, ghost) of params/study.yaml's grid at n = 21 with its fixed parameters (Euler,
-dt = 1 ms, t_end = 8 s, output times 1, 4, 8 s), run through ``sphstudy.solver.run_case``: one row
+dt = 1 ms, t_end = 8 s, output times 1, 4, 8 s), run through ``sphstudy.running.solver.run_case``: one row
 per case and output time, the signed centre error in percent of Ti written with 17 significant
 digits, under a header naming the commit and the date. tests/test_reference.py compares a fresh run
 with it. Rerun this only on purpose (a change of the method that is meant to move the numbers), and
@@ -25,7 +25,7 @@ def study_cases():
     """The cases of the reference: params/study.yaml's grid and fixed parameters at n = 21."""
     import yaml
 
-    from sphstudy.case import Case
+    from sphstudy.cases.case import Case
 
     config = yaml.safe_load((ROOT / "params" / "study.yaml").read_text())
     return [Case(n=21, h_over_dx=h, ghost=ghost, **config["fixed"])
@@ -34,7 +34,7 @@ def study_cases():
 
 def rows(cases):
     """(h_over_dx, ghost, time, centre_error) of every case and output time, from real runs."""
-    from sphstudy.solver import run_case
+    from sphstudy.running.solver import run_case
 
     out = []
     for case in cases:

@@ -3,12 +3,12 @@ import dataclasses
 
 import numpy as np
 
-from ..integrators import INTEGRATORS
-from ..laplacians import CONSERVATIVE
-from ..neighbours import pairs_within
-from ..parameters import CaseError, setting
-from ..particles import lattice, wall_images
-from ..timestep import default_times
+from ..stepping.integrators import INTEGRATORS
+from ..sph.laplacians import CONSERVATIVE
+from ..sph.neighbours import pairs_within
+from ..common.parameters import CaseError, setting
+from ..sph.particles import lattice, wall_images
+from ..stepping.timestep import default_times
 
 # The five-point stencil's reach: the four neighbours at dx and not the diagonals at 1.41 dx.
 FIVE_POINT_REACH = 1.2

@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from ..parameters import CaseError, setting
+from ..common.parameters import CaseError, setting
 from .base import Scene, check_lattice_start, check_moving_integrator
 
 # The scene's output times (s) before t_end when none are given: the spot a quarter, half and one

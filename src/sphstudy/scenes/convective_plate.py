@@ -12,9 +12,9 @@ term is below TAIL times the leading one once exp(-(beta_n^2 - beta_0^2) a t) < 
 """
 import numpy as np
 
-from .. import analytic
-from ..parameters import CaseError
-from ..particles import convective, insulated
+from . import analytic
+from ..common.parameters import CaseError
+from ..sph.particles import convective, insulated
 from .base import Rectangle
 
 

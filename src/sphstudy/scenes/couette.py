@@ -17,9 +17,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import couette_exact
-from ..moving import ShearMotion
-from ..parameters import CaseError
+from . import couette_exact
+from ..motion.moving import ShearMotion
+from ..sph.kernels import KERNELS
+from ..common.parameters import CaseError
 from .base import Scene, check_lattice_start, check_moving_integrator
 
 # The largest wall term of the unbounded exact solution, in units of Ti - Tb, a case may have: a
@@ -104,8 +105,6 @@ class Couette(Scene):
         if abs(columns - round(columns)) > 1e-9 * columns or round(columns) < 5:
             raise CaseError(f"<<Lx>> = {case.Lx!r} cm: must be a whole multiple (>= 5) of dx = "
                             f"gap / (n - 1) = {case.dx!r} cm")
-        from ..kernels import KERNELS  # here, not at the top: only this method is ours to edit
-
         support = KERNELS[case.kernel].support(case.h)
         if case.method == "sph" and case.Lx < 3.0 * support:
             lead = "h_over_dx" if case.Lx == case.default("Lx") else "Lx"  # the one the case changed

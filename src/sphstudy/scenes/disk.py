@@ -31,10 +31,10 @@ Two particle sets, because the methods need different things (docs/method.md, "T
 import numpy as np
 from scipy.special import j0, j1
 
-from .. import analytic
-from ..kernels import KERNELS
-from ..parameters import CaseError
-from ..particles import Ghosts, Lattice
+from . import analytic
+from ..sph.kernels import KERNELS
+from ..common.parameters import CaseError
+from ..sph.particles import Ghosts, Lattice
 from .base import Scene
 
 # The first zero of J0: the slowest mode's wave number times R.

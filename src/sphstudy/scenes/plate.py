@@ -9,8 +9,8 @@ P(x, L, t) = (4 / pi) sum_{k odd} exp(-alpha pi^2 k^2 t / L^2) sin(k pi x / L) /
 """
 import numpy as np
 
-from .. import analytic
-from ..particles import dirichlet
+from . import analytic
+from ..sph.particles import dirichlet
 from .base import Rectangle
 
 

@@ -1,0 +1,1 @@
+"""A case: its fields and checks, its name and options, its cost."""

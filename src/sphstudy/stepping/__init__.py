@@ -1,0 +1,1 @@
+"""Time integration: the integrator records and loops, dt rules, complex spectra, dt = accurate."""

@@ -1,0 +1,1 @@
+"""The study: configs, the table, the grid optimum and its refinement, figures."""
