@@ -70,7 +70,7 @@ def test_every_shipped_config_reads_alike_in_both_yaml_versions(config):
 def test_planning_a_study_imports_none_of_the_tables_libraries():
     """The Snakefile plans with sphstudy.study.configs and sphstudy.study.figures: reading the default config
     (and every figure's files) loads neither xarray, pandas nor matplotlib."""
-    script = ("import sys\nfrom sphstudy import configs, figures\n"
+    script = ("import sys\nfrom sphstudy.study import configs, figures\n"
               f"study = configs.load_study({str(ROOT / 'params' / 'study.yaml')!r}, schema={str(SCHEMA)!r})\n"
               "figures.figure_files(study.figures, study.times)\n"
               "print(len(study.cases), *sorted({'xarray', 'pandas', 'matplotlib'} & set(sys.modules)))")

@@ -71,6 +71,6 @@ def test_the_cycle_finder_finds_a_hidden_function_level_cycle(monkeypatch):
     assert cycle() is not None and "sphstudy.cases.case" in cycle()
 
 
-@pytest.mark.parametrize("module", [m for m in MODULES if m != "sphstudy.__main__"])  # that one runs the CLI
+@pytest.mark.parametrize("module", MODULES)
 def test_every_module_imports_on_its_own(module):
     assert subprocess.run([sys.executable, "-c", f"import {module}"], capture_output=True).returncode == 0

@@ -130,7 +130,7 @@ def test_control_the_same_batch_without_the_watcher_computes_on(tmp_path):
 
 
 def test_the_starter_is_the_parent_unless_the_parent_only_runs_a_command_string():
-    script = "import os; from sphstudy import workers; workers.end_with_starter(); print(os.getpid(), workers._watched[0])"
+    script = "import os; from sphstudy.common import workers; workers.end_with_starter(); print(os.getpid(), workers._watched[0])"
     pid, links = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                                 check=True).stdout.split(" ", 1)
     assert eval(links) == [(int(pid), os.getpid())]

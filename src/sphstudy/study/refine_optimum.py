@@ -21,7 +21,7 @@ import numpy as np
 from ..cases.cost import threads_for
 from ..cases.names import case_from_name
 from ..common.parameters import CaseError
-from ..common.workers import in_processes, use_threads
+from ..common.workers import end_with_starter, in_processes, use_threads
 
 # h/dx tolerance of the root finder and the minimiser.
 XTOL = 1e-4
@@ -159,6 +159,7 @@ def _command(args):
               file=sys.stderr)
         return 2
     check_output("-o", args.output)  # before any run: a folder, an unwritable place, a bad name
+    end_with_starter()  # a Snakemake job: its searches (and their workers) stop when Snakemake does
     table = load_table(args.table)
     frame = optimise(table, args.xtol, args.jobs)
     if not len(frame):
