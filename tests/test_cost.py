@@ -38,3 +38,15 @@ def test_other_steps_keep_their_product_cost():
     assert stepped_stage_seconds(Case(n=41)) is None
     assert stepped_stage_seconds(_couette(method="fd", ghost=False, advection="weno5", integrator="ssp_rk3")) is None
     assert stepped_stage_seconds(Case(scene="cellular", method="spectral", n=64)) is None
+
+
+@pytest.mark.parametrize("changes", [dict(method="fd", advection="weno5"), dict(method="fd", advection="muscl"),
+                                     dict(method="spectral"), dict(method="spectral", U0=0.0)],
+                         ids=["weno5", "muscl", "spectral", "spectral without flow"])
+def test_the_cellular_box_grid_and_modes_count_their_advective_steps(changes):
+    # Their CFL limits bind (the WENO5 grid at n = 64 to 2 s was estimated 13 steps and ran 32): the
+    # estimate, at the flow's largest speed, is the run's count to within the run's rounding of dt
+    # down to a divisor of the output times.
+    case = Case(scene="cellular", n=32, t_end=2.0, times=(1.0, 2.0), **changes)
+    steps = run_case(case).attrs["n_steps"]
+    assert 0.8 * steps <= steps_estimate(case)[0] <= 1.25 * steps

@@ -7,6 +7,7 @@ planned on a cluster's login node is not refused for the login node's memory. Th
 cases into batches and size a cluster job's runtime (``batch.plan``, the Snakefile); the seconds
 of one step choose a case's numba threads (``threads_for``).
 """
+import math
 import os
 
 import numpy as np
@@ -15,6 +16,7 @@ from ..motion import advection
 from ..common.workers import physical_memory
 from ..common.parameters import CaseError, setting
 from ..stepping.integrators import INTEGRATORS
+from ..methods import spectral
 from ..methods.operators import METHODS
 from ..scenes import SCENES
 from ..stepping.timestep import MAX_STRAIN_PER_STEP
@@ -88,16 +90,28 @@ def rule_step(case):
     The stability limit is the method's own where it is known before anything is built: on the
     grid of a moving scene whose rows move rigidly (``moving_solver.Grid``), the central
     diffusion's at the strain of t_end on the co-moving grid (``advection.diffusive_limit``: radius
-    alpha (8 + 4 s^2 + 2 s) / dx^2), the Eulerian grid's also its advective CFL limit; elsewhere
-    an operator of radius 8 alpha / dx^2 (SPH's is only known once its operator is built)."""
+    alpha (8 + 4 s^2 + 2 s) / dx^2), the Eulerian grid's also its advective CFL limit; on the grid
+    and the modes of a box whose flow disorders particles (``moving_solver.BoxGrid``,
+    ``BoxSpectral``), their advective limits at the flow's largest speed (the grid's with its
+    diffusion's; the modes' without flow, the output times' common step); elsewhere an operator of
+    radius 8 alpha / dx^2 (SPH's is only known once its operator is built)."""
     scene = SCENES[case.scene]
     rate = scene.shear_rate(case) if scene.moving else 0.0
     integrator = INTEGRATORS[case.integrator if case.dt_rule == "auto" else "euler"]
     fraction = case.dt_fraction if case.dt_rule == "auto" else 1.0
     grid = scene.moving and not scene.disorders and case.method == "fd"  # the channel's grid
+    box = scene.moving and scene.disorders and case.method != "sph"  # the box's grid or modes
     comoving = grid and case.advection == "comoving"
-    eulerian = grid and not comoving
-    if not grid:
+    eulerian = (grid and not comoving) or box
+    if box and case.method == "spectral":
+        limit = spectral.advective_limit(scene.box(case), scene.speed(case), case.n)
+        step = fraction * limit if math.isfinite(limit) else case.output_step_unit
+    elif box:
+        speed = scene.speed(case)
+        step = fraction * min(advection.diffusive_limit(case.alpha, case.dx, 0.0, integrator.interval),
+                              advection.advective_limit(speed, case.dx, advection.ADVECTION[case.advection],
+                                                        speed))
+    elif not grid:
         step = fraction * integrator.interval / (SPECTRAL_RADIUS_DX2_OVER_ALPHA * case.alpha / case.dx**2)
     elif comoving:
         step = fraction * advection.diffusive_limit(case.alpha, case.dx, rate * case.t_end, integrator.interval)
