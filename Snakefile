@@ -77,7 +77,7 @@ def execution_setting(settings, key):
 
 # One reading of the config: Snakemake has already parsed the files into `config` (YAML 1.1,
 # duplicate keys kept), so the study is built from the files the user named, read again strictly
-# (configs.StrictLoader), with the --config overrides on top (configs.read_configs).
+# (strict_yaml.StrictLoader), with the --config overrides on top (configs.read_configs).
 try:
     RAW_CONFIG = configs.read_configs(
         [str(path) for path in workflow.overwrite_configfiles] or [DEFAULT_CONFIG],

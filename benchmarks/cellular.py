@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 
 from record import add_options, parse, recorded  # the sibling module (this folder is on sys.path when run)
-from sphstudy.study.drawing import scheme_label
+from sphstudy.study.analysis import scheme_label
 from sphstudy.study.table import load_runs
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import record  # the sibling module (this folder is on sys.path when run)
 from sphstudy.study.configs import load_study
-from sphstudy.study.drawing import scheme_label
+from sphstudy.study.analysis import scheme_label
 from sphstudy.scenes import SCENES
 from sphstudy.running.solver import RunFailure, solve
 

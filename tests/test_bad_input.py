@@ -14,7 +14,8 @@ import xarray as xr
 from sphstudy import Case, CaseError
 from sphstudy.cases import cost
 from sphstudy.cli import CANNOT_WRITE, main
-from sphstudy.study.configs import ConfigError, StrictLoader, load_study
+from sphstudy.study.configs import ConfigError, load_study
+from sphstudy.study.strict_yaml import StrictLoader
 from sphstudy.files.netcdf import CaseData, write_case
 from sphstudy.study.table import (TABLE_TITLE, StudyFileError, build_table, load_runs, load_table,
                             read_runs)

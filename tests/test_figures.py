@@ -13,7 +13,7 @@ from sphstudy import CaseError, load_runs, load_table, write_case
 from sphstudy.study.configs import load_study
 from sphstudy.study.figures import FIGURES, figure_files
 from sphstudy.study.grid_optimum import optimum_frame, with_optimum
-from sphstudy.study.drawing import MEASURED, speed_frame, timing_frame
+from sphstudy.study.analysis import MEASURED, speed_frame, timing_frame
 from sphstudy.study.table import build_table, make_table, write_table
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -186,3 +186,21 @@ def test_a_process_with_a_broken_scene_installed_stops_with_its_line(tmp_path):
     assert result.stderr.strip().splitlines()[-1].startswith(
         f"sphstudy.scenes.SceneEntryPointError: scene entry point '{point}' (group sphstudy.scenes) "
         "of own-not-a-scene 1.0: ")
+
+
+@pytest.mark.parametrize("how", ["python -m sphstudy", "the installed sphstudy"])
+def test_the_command_with_a_broken_scene_installed_says_it_in_one_line(tmp_path, how):
+    """``python -m sphstudy`` and the installed command (``__main__.main``) stop with the broken
+    scene's line and status 2 (bad input), not a traceback."""
+    point, module, words = WRONG["not_a_scene"]
+    folder = distribution(tmp_path, "own-not-a-scene", point, module)
+    start = ([sys.executable, "-m", "sphstudy"] if how == "python -m sphstudy"
+             else [str(Path(sys.executable).with_name("sphstudy"))])
+    result = subprocess.run([*start, "run", "--n", "11", "-q", "-o", str(tmp_path / "out.nc")],
+                            capture_output=True, text=True,
+                            env={**os.environ, "PYTHONPATH": f"{folder}{os.pathsep}{ROOT / 'src'}"})
+    assert result.returncode == 2
+    assert result.stderr.startswith(f"sphstudy: scene entry point '{point}' (group sphstudy.scenes) "
+                                    "of own-not-a-scene 1.0: ")
+    assert result.stderr.count("\n") == 1 and words in result.stderr
+    assert not (tmp_path / "out.nc").exists()

@@ -9,7 +9,8 @@ from sphstudy.running import batch
 from sphstudy import load_table
 from sphstudy.study.configs import load_study
 from sphstudy.study.figures import FIGURES
-from sphstudy.study.drawing import make_figures, timing_frame
+from sphstudy.study.analysis import timing_frame
+from sphstudy.study.drawing import make_figures
 from sphstudy.study.table import TABLE_TITLE, build_table, write_table
 from snakemake_runs import snakemake
 

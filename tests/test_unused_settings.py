@@ -8,7 +8,8 @@ import pytest
 
 from sphstudy import Case, load_runs, run_case, write_case
 from sphstudy.study.configs import load_study
-from sphstudy.study.drawing import _distinguishing, _label, scheme_label, speed_frame
+from sphstudy.study.analysis import scheme_label, speed_frame
+from sphstudy.study.drawing import _distinguishing, _label
 from sphstudy.study.table import build_table, load_table, make_table, write_table
 
 TINY = {"n": 11, "t_end": 0.02, "dt": 0.01, "times": (0.01, 0.02)}

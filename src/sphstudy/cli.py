@@ -6,7 +6,6 @@ status 2, before any computing; an output that fails while being written prints 
 exits with status CANNOT_WRITE. In both cases no file is left behind.
 """
 import argparse
-import dataclasses
 import difflib
 import os  # noqa: F401  (tests stand os.access in for a read-only folder through sphstudy.cli.os)
 import re
@@ -21,10 +20,11 @@ from .cases.case import PARAMETERS, Case
 from .cases.cost import threads_for, usable_cores
 from .common.jit_cache import CacheUnwritable
 from .common.parameters import CaseError, Choice, Flag, Times, cli_option
+from .common.signals import Terminated, catch_termination
 from .common.workers import use_threads
 from .study.figures import FIGURES, PAPER_FIGURES
-from .files.netcdf import (NAME_MAX, TEMP_MARK, BadOutput, CannotWrite, CorruptFile, Terminated,  # noqa: F401
-                           catch_termination, check_folder, check_output)
+from .files.netcdf import TEMP_MARK, CorruptFile
+from .files.paths import BadOutput, CannotWrite, check_folder, check_output
 
 # Exit status of a run that was refused (dt above the stability limit) or stopped as unstable.
 FAILED = 3
@@ -304,90 +304,14 @@ def _add_study_commands(sub):
 
 
 def _info(args):
-    """Print a case file's parameters, status, errors, limits, timings, provenance and checksum."""
-    import netCDF4
-    import numpy as np
+    """Print a case file's report (``case_report``); a file that fails its checksum or the table's
+    checks is reported, then refused in one line."""
+    from .study.case_report import report
 
-    from .files.netcdf import CHECKSUM, verify
-
-    path = Path(args.file)
-    if path.is_dir():
-        raise CorruptFile(f"{path}: is a folder; give one case file (e.g. {path / '<case name>.nc'})")
-    try:
-        with netCDF4.Dataset(path) as nc:
-            attrs = nc.__dict__
-            series = {name: np.asarray(nc.variables[name][...]) for name in
-                      ("time", "centre_error", "max_abs_error", "rms_error") if name in nc.variables}
-    except FileNotFoundError:
-        raise CorruptFile(f"{path}: no such file") from None
-    except OSError as error:
-        raise CorruptFile(f"{path}: not a netCDF file ({error})") from None
-    if "status" not in attrs:
-        raise CorruptFile(f"{path}: not a sphstudy case file (it has no status attribute)")
-    fields = [f.name for f in dataclasses.fields(Case)]
-    try:
-        case = Case(**{name: attrs[name] for name in fields if name in attrs})
-        changed = case.changes()
-    except CaseError:
-        case, changed = None, {}
-    shown = [name for name in fields if name in attrs and (case is None or case.uses(name)[0])]
-    lines = [f"{path}: {attrs.get('title', 'sphstudy case')}", f"status: {attrs['status']}"]
-    if "reason" in attrs:
-        lines.append(f"reason: {attrs['reason']}")
-    lines.append("parameters (* not the default):")
-    lines += [f"  {'*' if name in changed else ' '} {name} = "
-              f"{_flag_text(attrs[name]) if name in FLAGS else _text(attrs[name])}" for name in shown]
-    if "time" in series:
-        lines.append("errors (percent of Ti):")
-        lines += [f"  t = {t:g} s: centre {series['centre_error'][k]:+.4f}, max |error| "
-                  f"{series['max_abs_error'][k]:.4f}, RMS {series['rms_error'][k]:.4f}"
-                  for k, t in enumerate(np.atleast_1d(series["time"]))]
-    groups = {"limits": lambda key: key.startswith(("dt_", "lambda_")) or key == "max_overshoot",
-              "timings": lambda key: key.endswith("_seconds") or key in ("n_steps", "numba_threads"),
-              "provenance": lambda key: key.endswith("_version") or key in (
-                  "sphstudy_commit", "host_machine", "date_created")}
-    for title, belongs in groups.items():
-        lines.append(f"{title}:")
-        lines += [f"    {key} = {_text(value)}" for key, value in attrs.items()
-                  if belongs(key) and key not in fields]
-    try:
-        verify(path)
-    except CorruptFile:
-        print("\n".join(lines + ["checksum: FAILED"]))
-        raise
-    print("\n".join(lines + [f"checksum: OK ({CHECKSUM} {attrs[CHECKSUM][:16]}...)"]))
-    _check_as_table(path, attrs)
-
-
-def _check_as_table(path, attrs):
-    """What ``sphstudy table`` checks of a sealed case file beyond its seal (raises CorruptFile in
-    one line): valid parameters, the case its file name says, attributes that derive from them."""
-    from .study.table import check_derived, check_holds
-
-    try:
-        case = Case(**{name: attrs[name] for name in PARAMETERS if name in attrs})  # as _info reads it
-    except CaseError as error:
-        raise CorruptFile(f"{path}: its parameters are not a valid case: {error}") from None
-    check_holds(path, case)
-    check_derived(path, case, attrs)
-
-
-# The parameters that are true or false (netCDF stores them as 1 / 0).
-FLAGS = {name for name, declared in PARAMETERS.items() if isinstance(declared.check, Flag)}
-
-
-def _flag_text(value):
-    """A flag attribute (1 / 0) as true / false."""
-    return "true" if int(value) else "false"
-
-
-def _text(value):
-    """An attribute as text: numbers in their shortest form, arrays as their items."""
-    import numpy as np
-
-    if isinstance(value, np.ndarray):
-        return " ".join(_text(v) for v in value.ravel())
-    return f"{value:g}" if isinstance(value, (float, np.floating)) else str(value)
+    text, problem = report(Path(args.file))
+    print(text)
+    if problem is not None:
+        raise problem
 
 
 def _clean(args):

@@ -6,10 +6,11 @@ directly, so that a study job never imports xarray and pandas (a large part of i
 reads the files back, and ``CaseData.to_xarray`` gives the same dataset in memory.
 
 A write goes to a temporary file ``<name>.sphstudy-tmp-<host>-<pid>-<random>`` next to its target,
-renamed into place when complete. Ctrl-C, and SIGTERM and SIGHUP once ``catch_termination`` ran,
-raise an exception in the writer, which removes its temporary file; a SIGKILL leaves it behind, and
-the next write of the same target, or ``sphstudy clean`` (``leftovers``), removes such files once
-their process is gone.
+renamed into place when complete. Ctrl-C, and SIGTERM and SIGHUP once
+``common.signals.catch_termination`` ran, raise an exception in the writer, which removes its
+temporary file; a SIGKILL leaves it behind, and the next write of the same target, or
+``sphstudy clean`` (``leftovers``), removes such files once their process is gone. Output paths
+are checked before a command runs in ``files.paths``.
 """
 import glob
 import hashlib
@@ -17,9 +18,7 @@ import os
 import re
 import secrets
 import shutil
-import signal
 import socket
-import tempfile
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -48,41 +47,9 @@ _TEMP_NAME = re.compile(
     rf"^(?P<target>.+){re.escape(TEMP_MARK)}(?P<host>[A-Za-z0-9._-]+)-(?P<pid>\d+)-[0-9a-f]{{8}}$")
 
 
-# Longest file name (bytes) where the file system does not say (Linux's NAME_MAX).
-NAME_MAX = 255
-
-
-class BadOutput(Exception):
-    """An output path that cannot be written (the message names the option and the path)."""
-
-
-class CannotWrite(Exception):
-    """An output that failed while being written (the message names it and the system's reason)."""
-
-
 class CorruptFile(ValueError):
     """A file that is missing, not a readable netCDF (case) file, or whose content does not match
     its checksum; the message is one line naming it."""
-
-
-class Terminated(BaseException):
-    """SIGTERM or SIGHUP arrived (see ``catch_termination``); ``signum`` is the signal's number."""
-
-    def __init__(self, signum):
-        super().__init__(f"terminated by {signal.Signals(signum).name}")
-        self.signum = signum
-
-
-def _terminate(signum, frame):
-    raise Terminated(signum)
-
-
-def catch_termination():
-    """Make SIGTERM and SIGHUP raise ``Terminated`` in the main thread, as Ctrl-C raises
-    KeyboardInterrupt, so that a write in progress removes its temporary file before the process
-    ends. Install once per process (from the main thread), before any case runs."""
-    for signum in (signal.SIGTERM, signal.SIGHUP):
-        signal.signal(signum, _terminate)
 
 
 @dataclass(frozen=True)
@@ -320,55 +287,3 @@ def _alive(pid):
         return True
     return True
 
-
-# Output paths checked before anything runs (sphstudy run, table, figures, optimise).
-
-def check_output(option, path):
-    """Raise BadOutput unless the file ``path`` (given as ``option``) can be written: not empty,
-    not a folder, a name the file system takes, under a folder that exists or can be made, which
-    takes a file (an unnamed one, made and dropped: the permission bits do not say that /proc or a
-    read-only mount refuses one to root)."""
-    if str(path) == "":
-        raise BadOutput(f"{option} '': an empty path; give a file name")
-    path = Path(path)
-    ancestor = _existing_ancestor(path)
-    if not ancestor.is_dir():
-        raise BadOutput(f"{option} {path}: {ancestor} is a file, not a folder")
-    longest = _name_max(ancestor)
-    if len(os.fsencode(path.name)) > longest:
-        raise BadOutput(f"{option} {path}: the file name has {len(os.fsencode(path.name))} bytes, "
-                        f"over the file system's {longest}")
-    if path.is_dir():
-        raise BadOutput(f"{option} {path}: is a folder; give a file name (e.g. {path / 'out.nc'})")
-    if not os.access(ancestor, os.W_OK | os.X_OK):
-        raise BadOutput(f"{option} {path}: cannot write in {ancestor} (permission denied)")
-    try:
-        with tempfile.TemporaryFile(dir=ancestor):
-            pass
-    except OSError as error:
-        raise BadOutput(f"{option} {path}: cannot write in {ancestor} ({error.strerror or error})") from None
-
-
-def check_folder(option, path):
-    """Raise BadOutput unless ``path`` (given as ``option``) is a folder or can be made as one."""
-    if str(path) == "":
-        raise BadOutput(f"{option} '': an empty path; give a folder")
-    path = Path(path)
-    if path.exists() and not path.is_dir():
-        raise BadOutput(f"{option} {path}: is a file, not a folder")
-    check_output(option, path / "figure")
-
-
-def _existing_ancestor(path):
-    """The nearest folder above ``path`` that exists (or the file in its way)."""
-    ancestor = path.parent
-    while not ancestor.exists() and ancestor != ancestor.parent:
-        ancestor = ancestor.parent
-    return ancestor
-
-
-def _name_max(folder):
-    try:
-        return os.pathconf(folder, "PC_NAME_MAX")
-    except (OSError, ValueError):
-        return NAME_MAX

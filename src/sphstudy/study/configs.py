@@ -1,5 +1,6 @@
-"""Study configs: a YAML file or mapping read strictly, checked against params/schema.yaml, and
-every case built (``load_study``), so that a bad config stops with one line before any job runs.
+"""Study configs: a YAML file or mapping read strictly (``strict_yaml``), checked against
+params/schema.yaml, and every case built (``load_study``), so that a bad config stops with one
+line before any job runs.
 
 The Snakefile imports this module to plan a study, so it imports neither xarray, pandas nor
 matplotlib (a test checks). The format is in the README ("The study") and params/schema.yaml.
@@ -18,6 +19,7 @@ import yaml
 
 from ..cases.case import PARAMETERS, Case
 from ..common.parameters import CaseError, canonical
+from . import strict_yaml
 from .figures import FIGURES, PAPER_FIGURES, check_figures
 from ..scenes import SCENES
 
@@ -27,58 +29,6 @@ NOTE_KEYS = ("expect", "note")
 
 class ConfigError(CaseError):
     """A study config that does not describe valid cases (a CaseError, so the CLI prints one line)."""
-
-
-
-
-class StrictLoader(yaml.SafeLoader):
-    """PyYAML's safe loader that refuses duplicate keys, and plain scalars that YAML 1.1 (PyYAML,
-    Snakemake) and YAML 1.2 read differently: 021 (octal 17 in 1.1), 1:00 (base 60: 60),
-    yes / no / on / off (booleans), 1_000, 1e-3 (text in 1.1), 0o17, ... Raises ConfigError
-    naming the line."""
-
-    def construct_mapping(self, node, deep=False):
-        first = {}
-        for key_node, _ in node.value:
-            key = self.construct_object(key_node, deep=deep)
-            if key in first:
-                raise ConfigError(f"config line {key_node.start_mark.line + 1}: duplicate key {key!r} "
-                                  f"(first at line {first[key]}); give each key once")
-            first[key] = key_node.start_mark.line + 1
-        return super().construct_mapping(node, deep=deep)
-
-    def construct_object(self, node, deep=False):
-        value = super().construct_object(node, deep=deep)
-        if isinstance(node, yaml.ScalarNode) and node.style is None:  # plain: resolved by its text
-            _check_core(node, value)
-        return value
-
-
-# YAML 1.2 core schema: how it reads a plain scalar (null, bool, int, float; the rest is text).
-_CORE = (
-    (re.compile(r"null|Null|NULL|~|"), lambda text: None),
-    (re.compile(r"true|True|TRUE|false|False|FALSE"), lambda text: text.lower() == "true"),
-    (re.compile(r"[-+]?[0-9]+"), int),
-    (re.compile(r"0o[0-7]+"), lambda text: int(text[2:], 8)),
-    (re.compile(r"0x[0-9a-fA-F]+"), lambda text: int(text[2:], 16)),
-    (re.compile(r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?"), float),
-    (re.compile(r"[-+]?\.(inf|Inf|INF)"), lambda text: float(text.replace(".", ""))),
-    (re.compile(r"\.nan|\.NaN|\.NAN"), lambda text: math.nan),
-)
-
-
-def _core_reading(text):
-    return next((read(text) for pattern, read in _CORE if pattern.fullmatch(text)), text)
-
-
-def _check_core(node, value):
-    """Raise ConfigError if YAML 1.2 reads the plain scalar ``node`` other than as ``value``."""
-    core = _core_reading(node.value)
-    if type(core) is type(value) and (core == value or core != core and value != value):
-        return
-    raise ConfigError(f"config line {node.start_mark.line + 1}: {node.value} is read as {value!r} by "
-                      f"YAML 1.1 (PyYAML, Snakemake) but as {core!r} by YAML 1.2; write it so both "
-                      f"read it alike (e.g. 21, 0.001, 1.0e-3, 60.0, true) or quote it as text")
 
 
 # The most cases a config may name, counted before any is built: a tiny range step or a YAML alias
@@ -91,7 +41,7 @@ KEYS = ("name", "grid", "grids", "fixed", "cases", "figures", "optimise")
 
 
 def read_config(path):
-    """The config in the YAML file ``path`` (StrictLoader, UTF-8); ConfigError in one line if it is
+    """The config in the YAML file ``path`` (``strict_yaml``, UTF-8); ConfigError in one line if it is
     missing, not UTF-8 text, or not YAML."""
     path = Path(path)
     if not path.is_file():
@@ -107,9 +57,12 @@ def read_config(path):
 
 
 def read_config_text(text, where="config"):
-    """The YAML ``text`` read by StrictLoader; ConfigError in one line if it is not YAML."""
+    """The YAML ``text`` read strictly (``strict_yaml``); ConfigError in one line if it is not YAML
+    or the strict reading refuses it."""
     try:
-        return yaml.load(text, Loader=StrictLoader)
+        return strict_yaml.load(text)
+    except strict_yaml.StrictYamlError as error:
+        raise ConfigError(f"config {error}") from None
     except yaml.MarkedYAMLError as error:
         mark = error.problem_mark
         line = f" line {mark.line + 1}" if mark is not None else ""
@@ -123,7 +76,7 @@ def read_configs(paths, overrides=None):
     strictly and merged as Snakemake merges them (a mapping updates a mapping key by key), then the
     ``overrides`` of --config KEY=VALUE on top. Snakemake hands the overrides over as it parsed
     them: a number or true/false, text, or (for a value in braces or brackets) YAML whose every
-    scalar is text; text is read here as YAML 1.2 (StrictLoader), so that grid={n: [21]} gives
+    scalar is text; text is read here as YAML 1.2 (``strict_yaml``), so that grid={n: [21]} gives
     the number 21, as the same line in a file would."""
     config = {}
     for path in paths:
@@ -195,7 +148,7 @@ class Study:
 
 
 def load_study(config, schema=None):
-    """The Study of ``config`` (a mapping, or the path of a YAML file, read by StrictLoader).
+    """The Study of ``config`` (a mapping, or the path of a YAML file, read strictly: ``strict_yaml``).
 
     With ``schema`` (a JSON schema file, e.g. params/schema.yaml) the config's structure is checked
     first; then every case is built, so an unknown parameter, a bad value, a study without cases

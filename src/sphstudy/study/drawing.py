@@ -1,7 +1,7 @@
 """The study's figures from its table (matplotlib, Agg backend): for each figure registered in
 sphstudy.study.figures, the function of its name draws its files, ``(table, paths, cases_dir)``, from a
 table of ``table.build_table`` (and the case files, for the contours); the frames behind the
-timing and speed figures are computed here too.
+timing, speed and Peclet figures, and their CSVs, come from ``analysis``.
 
 A figure whose data the study lacks (every case refused or unstable, no case at the settings it
 compares) raises ``NothingToDraw`` after writing its CSV; ``make_figures`` then writes in each of
@@ -26,26 +26,15 @@ from . import lattice_factor as factor  # noqa: E402
 from ..cases.case import Case  # noqa: E402
 from ..cases.names import case_from_name  # noqa: E402
 from ..scenes import SCENES  # noqa: E402
+from .analysis import (CONVENTIONAL_H_OVER_DX, MEASURED, QUOTED_N, absent, moving_frame,  # noqa: E402
+                       moving_speed_frame, peclet_frame, speed_frame, timing_frame, write_csv)
 from .figures import FIGURES, check_figures, figure_files  # noqa: E402
-from .table import (ACCURATE_BELOW, HAS_OUTPUT, OUTCOME_COLUMNS, OVERSHOOT_ABOVE, TIMINGS, case_axes,  # noqa: E402
+from .table import (ACCURATE_BELOW, HAS_OUTPUT, OUTCOME_COLUMNS, OVERSHOOT_ABOVE, case_axes,  # noqa: E402
                     final_rows, grid_axes, outcome, read_named_case, without_unused)
 
 # The paper's optimum and resolution (41 x 41 particles), shown for reference.
 PAPER_H_OPT = 1.28
 PAPER_N = 41
-# Conventional SPH (Rook et al. 2007): h/dx = 1, no ghosts.
-CONVENTIONAL_H_OVER_DX = 1.0
-# The paper's timing comparison: (label, ghost, h/dx), None standing for the grid optimum of that
-# ghost setting (its own: with ghosts and without, the optima may differ).
-CONFIGURATIONS = (("ghosts at h_opt", True, None), ("no ghosts at h_opt", False, None),
-                  ("conventional (h/dx = 1, no ghosts)", False, CONVENTIONAL_H_OVER_DX))
-# Whole-run times (s) quoted for them by the paper (its Matlab code) and Rook et al. 2007, at n = 41.
-QUOTED_N = 41
-_PAPER = "quoted: the paper (Matlab, n = 41, leapfrog), other machine"
-QUOTED_SECONDS = ((31.82, _PAPER), (23.53, _PAPER),
-                  (87.0, "quoted: Rook et al. 2007 (implicit, AMD CPU), other machine"))
-# The source of a measured row of the timing comparison.
-MEASURED = "measured here"
 CASE_SECONDS_LABEL = "whole case (build, eigenvalues, stepping, exact solution)"
 ISOTHERMS = np.arange(10.0, 100.0, 10.0)  # degree_Celsius
 # Fig. 3's error axis is linear within at most this many percent, logarithmic beyond: the narrow
@@ -117,13 +106,7 @@ def _label(where):
     """``where`` ({setting: value}) as ``name = value`` items, a setting absent from a case (NaN or
     '': one it does not use, ``table.without_unused``) left out, as its case name leaves it out."""
     return ", ".join(f"{k} = {v:g}" if isinstance(v, (float, np.floating)) else f"{k} = {v}"
-                     for k, v in where.items() if not _absent(v))
-
-
-def _absent(value):
-    """Whether a setting's ``value`` is absent (a case does not use it): NaN, None or ''."""
-    return value is None or (isinstance(value, str) and not value) or (
-        isinstance(value, (float, np.floating)) and math.isnan(value))
+                     for k, v in where.items() if not absent(v))
 
 
 def _log_scale(ax, which):
@@ -333,43 +316,6 @@ def error_vs_time(table, paths):
     _save(fig, paths[0])
 
 
-def scheme_label(row):
-    """How a moving case was solved, in words: SPH, its Laplacian and the remedies it uses (a
-    remeshing every so many steps, a shift), the grid's advection, or the spectral method; only
-    the settings the case uses."""
-    if row.method == "spectral":
-        return "spectral"
-    if row.method != "sph":
-        return f"grid {row.advection}"
-    remedies = []
-    remesh = getattr(row, "remesh_every", 0)
-    if not _absent(remesh) and int(remesh):
-        remedies.append(f"remeshed every {int(row.remesh_every)}")
-    if getattr(row, "shifting", "none") not in ("none", None) and isinstance(row.shifting, str):
-        remedies.append(f"{row.shifting} shift")
-    return f"SPH {row.laplacian}" + (f", {', '.join(remedies)}" if remedies else "")
-
-
-# The per-case settings a moving scene's figures name its schemes by (``scheme_label``).
-SCHEME_COLUMNS = ["method", "laplacian", "advection", "remesh_every", "shifting"]
-
-
-def moving_frame(table, values):
-    """One row per completed case and output time it has: its ``case`` name, scheme
-    (``scheme_label``), n, Pe and the per-time ``values`` (e.g. max_abs_error, spacing_ratio): what
-    the moving scenes' figures draw, against time and Pe."""
-    names = ["n", *SCHEME_COLUMNS, "peclet", "status"]
-    present = [name for name in [*names, *values] if name in table]
-    frame = table[[*present, HAS_OUTPUT]].reset_coords().to_dataframe().reset_index()
-    frame = frame[frame[HAS_OUTPUT] & (frame.status == "completed")].copy()
-    for name in [*names, *values]:
-        if name not in frame:
-            frame[name] = table.attrs.get(name, math.nan)
-    frame = without_unused(frame)
-    frame["scheme"] = [scheme_label(row) for row in frame.itertuples()]
-    return frame
-
-
 def _scene(table):
     """The scene of a table's cases (a study's cases share one, but a list may mix them: the first)."""
     scenes = table.scene.values if "scene" in table.dims else [table.attrs.get("scene", Case().scene)]
@@ -476,25 +422,11 @@ def disorder_vs_time(table, paths):
     _save(fig, paths[0])
 
 
-def peclet_frame(table):
-    """One row per completed case: the scheme (``scheme_label``), n, Pe, h/dx (SPH's only), max
-    |error| at t_end (% of Ti - Tb) and the solve and whole-case times: the moving scene's error
-    against the Peclet number."""
-    names = ["case", "n", *SCHEME_COLUMNS, "h_over_dx", "peclet", "status", "max_abs_error",
-             "solve_seconds", "case_seconds"]
-    frame = final_rows(table, names)
-    frame = frame[frame.status == "completed"].copy()
-    frame.insert(1, "scheme", [scheme_label(row) for row in frame.itertuples()])
-    frame = frame.drop(columns=["status", *SCHEME_COLUMNS[1:]])
-    return frame.sort_values(["scheme", "n", "peclet"]).reset_index(drop=True)
-
-
 def error_vs_peclet(table, paths):
     """``peclet_frame`` to its CSV (paths[0]), and drawn (paths[1]): max |error| at t_end against
     Pe, one panel per n, one line per scheme; Pe = 0 (no flow) drawn at the axis' left end. Where
     the lines cross, SPH's error (diffusion's alone) passes the grid schemes' (advection's)."""
-    frame = peclet_frame(table)
-    frame.to_csv(paths[0], index=False)
+    frame = write_csv(peclet_frame(table), paths[0])
     if frame.empty:
         raise NothingToDraw(NO_CASE_COMPLETED)
     scene = _scene(table)
@@ -681,41 +613,11 @@ def _contours_at(files, panels, view, time, path, missing=()):
     _save(fig, path)
 
 
-def timing_frame(table):
-    """Ghosts vs no ghosts, each at its own grid optimum (``h_opt_grid`` of its ghost setting), vs
-    conventional SPH, for every combination of the axes other than h_over_dx and ghost: measured solve, build and whole-case seconds (``case_seconds``,
-    CASE_SECONDS_LABEL; NaN for files without it) and the errors at the final time, then the
-    whole-run times quoted by the paper and Rook et al. (other machines) as their case_seconds."""
-    check_figures(["timing"], grid_axes(table), "the table")
-    others = table.h_opt_grid.isel(ghost=0)  # one row each combination of the other axes
-    final = table.isel(time=-1)
-    rows = []
-    for index in np.ndindex(others.shape):
-        where = {d: others[d].values[i] for d, i in zip(others.dims, index)}
-        for label, ghost, h_over_dx in CONFIGURATIONS:
-            if ghost not in table.ghost:
-                continue
-            if h_over_dx is None:
-                h_over_dx = float(table.h_opt_grid.sel(**where, ghost=ghost))
-            if h_over_dx not in table.h_over_dx:
-                continue
-            point = final.sel(**where, ghost=ghost, h_over_dx=h_over_dx)
-            measured = {name: float(point[name]) if name in point else math.nan
-                        for name in (*TIMINGS, "max_abs_error", "centre_error")}
-            rows.append({**where, "configuration": label, "source": MEASURED,
-                         "case": str(point.case.values), "status": str(point.status.values),
-                         "h_over_dx": h_over_dx, "ghost": ghost, **measured})
-    quoted = [{"n": QUOTED_N, "configuration": label, "source": source, "case_seconds": seconds}
-              for (label, _, _), (seconds, source) in zip(CONFIGURATIONS, QUOTED_SECONDS)]
-    return pd.DataFrame(rows + quoted)
-
-
 def timing(table, paths):
     """``timing_frame`` to its CSV (paths[0]), and its build, solve and whole-case times drawn
     (paths[1]): one panel per resolution (log scale), with the whole-run times quoted from other
     machines beside n = 41."""
-    frame = timing_frame(table)
-    frame.to_csv(paths[0], index=False)
+    frame = write_csv(timing_frame(table), paths[0])
     measured = frame[frame.source == MEASURED]
     if not (measured.get("status", pd.Series(dtype=str)) == "completed").any():
         raise NothingToDraw("no case of the compared settings (ghosts and none at their optimum h, "
@@ -756,18 +658,6 @@ def timing(table, paths):
     _save(fig, paths[1])
 
 
-def speed_frame(table):
-    """One row per completed case: its swept parameters, method, h/dx, dt used, max |error| at
-    t_end, solve time and ``pareto``: no other case is both at least as accurate and faster (the
-    front a user picks from)."""
-    names = dict.fromkeys(["case", "n", "method", "h_over_dx", *case_axes(table), "status", "dt_used",
-                           "max_abs_error", "solve_seconds"])
-    frame = final_rows(table, list(names))
-    frame = frame[frame.status == "completed"].sort_values(["max_abs_error", "solve_seconds"])
-    fastest_so_far = frame.solve_seconds.cummin().shift(fill_value=np.inf)
-    return frame.assign(pareto=(frame.solve_seconds < fastest_so_far).to_numpy()).reset_index(drop=True)
-
-
 def _labelled(frame):
     """The points of ``speed_frame``'s ``frame`` that ``speed_vs_error`` labels by h/dx: the SPH
     points on the Pareto front, at most MAX_LABELS of them (evenly spread along it)."""
@@ -777,19 +667,10 @@ def _labelled(frame):
     return front
 
 
-def moving_speed_frame(table):
-    """``peclet_frame`` with ``pareto`` per Pe: no other case of the same problem (Pe) is both at
-    least as accurate and faster in solve time."""
-    frame = peclet_frame(table).sort_values(["peclet", "max_abs_error", "solve_seconds"])
-    fastest = frame.groupby("peclet").solve_seconds.transform(lambda t: t.cummin().shift(fill_value=np.inf))
-    return frame.assign(pareto=(frame.solve_seconds < fastest).to_numpy()).reset_index(drop=True)
-
-
 def moving_speed_vs_error(table, paths):
     """A moving scene's cost against accuracy: one panel per Pe (each its own problem, its own
     Pareto front), one colour and marker per scheme, marker size by n."""
-    frame = moving_speed_frame(table)
-    frame.to_csv(paths[0], index=False)
+    frame = write_csv(moving_speed_frame(table), paths[0])
     if frame.empty:
         raise NothingToDraw(NO_CASE_COMPLETED)
     pes = sorted(frame.peclet.unique())
@@ -827,8 +708,7 @@ def speed_vs_error(table, paths):
     front as a line, its SPH points labelled by their h/dx (``_labelled``); the legend beside the axes."""
     if _scene(table).moving:
         return moving_speed_vs_error(table, paths)
-    frame = speed_frame(table)
-    frame.to_csv(paths[0], index=False)
+    frame = write_csv(speed_frame(table), paths[0])
     if frame.empty:
         raise NothingToDraw(NO_CASE_COMPLETED)
     # Series are the parameters that are text or true/false by nature (their Case default), not
@@ -912,7 +792,7 @@ def _distinguishing(frame, axes):
     value, as ``name = value`` (``-`` for a row with none), so that each case reads by what sets it
     apart."""
     common = {axis: frame[axis].astype(str).mode().iloc[0] for axis in axes}
-    return [", ".join(f"{axis} = {value}" for axis in axes if not _absent(getattr(row, axis))
+    return [", ".join(f"{axis} = {value}" for axis in axes if not absent(getattr(row, axis))
                       and (value := str(getattr(row, axis))) != common[axis]) or "-"
             for row in frame.itertuples()]
 

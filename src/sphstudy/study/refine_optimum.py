@@ -151,7 +151,8 @@ def add_command(sub):
 
 
 def _command(args):
-    from ..files.netcdf import CannotWrite, atomic_path, check_output
+    from ..files.netcdf import atomic_path
+    from ..files.paths import CannotWrite, check_output
     from .table import load_table
 
     if not 0 < args.xtol < 1 or args.jobs < 1:

@@ -91,12 +91,7 @@ def read_runs(paths, expected=None):
                 raise StudyFileError(f"{path}: not a sphstudy case file (no title '{CASE_TITLE}<name>' "
                                      "and status attributes); move it out of the case files")
             verify(path)
-            try:
-                case = Case(**{name: _plain(ds.attrs[name]) for name in PARAMETERS if name in ds.attrs})
-            except CaseError as error:
-                raise StudyFileError(f"{path}: its parameters are not a valid case: {error}") from None
-            check_holds(path, case, said)
-            check_derived(path, case, ds.attrs)
+            case = check_case_file(path, ds.attrs, said)
             series = {name: ds[name].values for name in ds.data_vars if ds[name].dims == ("time",)}
             times = ds["time"].values if "time" in ds.coords else case.times
             common = {"path": str(path), "case": case.name(), **case.parameters(),
@@ -153,6 +148,20 @@ def _with_unused(frame):
     return frame
 
 
+def check_case_file(path, attrs, expected=None):
+    """The Case that the attributes ``attrs`` of the sealed case file at ``path`` give, checked as
+    the table checks a file beyond its seal: valid parameters, the case ``expected`` (None: the
+    case its file name says; ``check_holds``), the attributes that derive from them
+    (``check_derived``). Raises StudyFileError in one line naming ``path``."""
+    try:
+        case = Case(**{name: _plain(attrs[name]) for name in PARAMETERS if name in attrs})
+    except CaseError as error:
+        raise StudyFileError(f"{path}: its parameters are not a valid case: {error}") from None
+    check_holds(path, case, expected)
+    check_derived(path, case, attrs)
+    return case
+
+
 def check_holds(path, case, expected=None):
     """Raise StudyFileError (one line naming ``path`` and the first differing parameter) unless the
     file at ``path``, whose attributes give ``case``, holds ``expected`` (None: the case its file name
@@ -199,14 +208,9 @@ def check_derived(path, case, attrs):
 
 def read_named_case(path):
     """``io.read_case`` of a case file (its checksum verified) that also holds the case its file
-    name says (``check_holds``), e.g. for the contours drawn from it."""
+    name says (``check_case_file``), e.g. for the contours drawn from it."""
     ds = read_case(path)
-    try:
-        case = Case(**{name: _plain(ds.attrs[name]) for name in PARAMETERS if name in ds.attrs})
-    except CaseError as error:
-        raise StudyFileError(f"{path}: its parameters are not a valid case: {error}") from None
-    check_holds(path, case)
-    check_derived(path, case, ds.attrs)
+    check_case_file(path, ds.attrs)
     return ds
 
 
