@@ -227,7 +227,8 @@ def test_warming_waits_for_another_process_warming(tmp_path):
     import time
 
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
-    script = ("from sphstudy import Case, batch; from sphstudy.common.jit_cache import cache_dir; "
+    script = ("from sphstudy import Case; from sphstudy.running import batch; "
+              "from sphstudy.common.jit_cache import cache_dir; "
               "print(cache_dir(), flush=True); input(); "
               "batch.warm([Case(n=11, t_end=0.5, dt=0.01, times=(0.25,))])")
     process = subprocess.Popen([sys.executable, "-c", script], env=env, text=True,
