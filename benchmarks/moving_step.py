@@ -1,4 +1,4 @@
-"""Cost of the moving-particle right-hand sides (sphstudy.motion.moving) in plane Couette flow.
+"""Cost of the moving-particle right-hand sides (sphstudy.motion.heat) in plane Couette flow.
 
 Run:  python benchmarks/moving_step.py [--repeats 7] [--tiny --out-dir FOLDER]
 Scene: Lx = H = 20 cm, gamma = 1 s^-1, h/dx = 1.25, cubic spline, walls held at 1 and 0. At n = 81
@@ -17,7 +17,9 @@ import time
 import numpy as np
 
 import record  # the sibling module (this folder is on sys.path when run)
-from sphstudy.motion import moving as mv
+from sphstudy.motion.heat import MovingHeat, RHS, ShearedRowsHeat
+from sphstudy.motion.neighbour_lists import DEFAULT_SKIN
+from sphstudy.sph.kernels import SUPPORT_FACTORS
 from sphstudy.scenes.couette import channel_particles
 
 H = LX = 20.0
@@ -37,22 +39,22 @@ def timed(fn, repeats):
 
 
 def setup(n, laplacian="brookshaw", skin=None):
-    """The channel of n rows and its right-hand side by the Verlet list (``moving.MovingHeat``)."""
-    sc = channel_particles(H, LX, n, GAMMA, mv.SUPPORT_FACTORS[0] * H_OVER_DX * H / (n - 1))
+    """The channel of n rows and its right-hand side by the Verlet list (``heat.MovingHeat``)."""
+    sc = channel_particles(H, LX, n, GAMMA, SUPPORT_FACTORS[0] * H_OVER_DX * H / (n - 1))
     held = np.zeros(sc.motion.x0.size)
     held[sc.bottom] = 1.0
-    heat = mv.MovingHeat(sc.motion, sc.evolving, held, laplacian, KERNEL, H_OVER_DX * sc.dx, sc.volume,
-                         1.0, skin)
+    heat = MovingHeat(sc.motion, sc.evolving, held, laplacian, KERNEL, H_OVER_DX * sc.dx, sc.volume,
+                      1.0, skin)
     return sc, heat
 
 
 def row_stencil(sc, laplacian="brookshaw"):
-    """The same right-hand side by the weights once per row (``moving.ShearedRowsHeat``, the path
+    """The same right-hand side by the weights once per row (``heat.ShearedRowsHeat``, the path
     the Couette cases take)."""
     held = np.zeros(sc.motion.x0.size)
     held[sc.bottom] = 1.0
-    return mv.ShearedRowsHeat(sc.motion, sc.nx, sc.evolving, held, laplacian, KERNEL,
-                              H_OVER_DX * sc.dx, sc.volume, 1.0)
+    return ShearedRowsHeat(sc.motion, sc.nx, sc.evolving, held, laplacian, KERNEL,
+                           H_OVER_DX * sc.dx, sc.volume, 1.0)
 
 
 def one_rhs(sc, heat, laplacian, t=0.3):
@@ -61,7 +63,7 @@ def one_rhs(sc, heat, laplacian, t=0.3):
     T = heat.T.copy()
     T[sc.evolving] = np.linspace(0.0, 1.0, sc.evolving.size)
     out = np.empty(sc.evolving.size)
-    fn = mv.RHS[laplacian]
+    fn = RHS[laplacian]
     return lambda: fn(x, y, T, pi, pj, heat.flag, heat.h, heat.volume, heat.alpha, LX, sc.evolving, out)
 
 
@@ -99,7 +101,7 @@ def measure(repeats, first, sizes, fewest):
     """Print the tables: one RHS and the RK4 runs at n = ``first``, the cost against n over
     ``sizes``; medians of ``repeats`` runs, of half as many (at least ``fewest``) for RK4."""
     print(f"Lx = H = {H:g} cm, gamma = {GAMMA:g} s^-1, h/dx = {H_OVER_DX}, {KERNEL}, skin "
-          f"{mv.DEFAULT_SKIN} reach unless said; medians of {repeats}, ms (wall / CPU)\n")
+          f"{DEFAULT_SKIN} reach unless said; medians of {repeats}, ms (wall / CPU)\n")
     sc, heat = setup(first)
     b = timed(one_rhs(sc, heat, "brookshaw"), repeats)
     c = timed(one_rhs(sc, heat, "consistent"), repeats)
@@ -129,8 +131,8 @@ def measure(repeats, first, sizes, fewest):
     print("| Laplacian | skin / reach | listed pairs | rebuilds | wall s | CPU s | target CPU |")
     print("|---|---|---|---|---|---|---|")
     for laplacian, skin in [("brookshaw", s) for s in (0.1, 0.2, 0.3, 0.4, 0.5)] + [("consistent", None)]:
-        fraction = mv.DEFAULT_SKIN if skin is None else skin
-        sc, heat = setup(first, laplacian, fraction * mv.SUPPORT_FACTORS[0] * H_OVER_DX * sc.dx)
+        fraction = DEFAULT_SKIN if skin is None else skin
+        sc, heat = setup(first, laplacian, fraction * SUPPORT_FACTORS[0] * H_OVER_DX * sc.dx)
         counts = []
 
         def run():

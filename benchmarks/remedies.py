@@ -5,10 +5,10 @@ Run:  python benchmarks/remedies.py [--repeats 9]
 Box L = 20 cm periodic both ways, U0 = 1 cm/s; n x n particles from the lattice, positions
 integrated by RK4 of the velocity (dt = 0.02 s) to t; h/dx = 1.25, cubic spline.
 1. Cost at n = 128 (16,384 particles, positions of t = 5 s): one remesh per scheme, one Fickian
-   shift and one Brookshaw right-hand side (``moving.brookshaw_rhs``), both given the same pairs
-   (``moving.periodic_pairs``, periodic in x and y), and that pair search; CPU (process) time, the
-   fastest of ``--repeats`` interleaved rounds (the VM's two cores are shared: the fastest is the
-   least disturbed), and the ratio to the right-hand side (target <= 2).
+   shift and one Brookshaw right-hand side (``heat.brookshaw_rhs``), both given the same pairs
+   (``neighbour_lists.periodic_pairs``, periodic in x and y), and that pair search; CPU (process)
+   time, the fastest of ``--repeats`` interleaved rounds (the VM's two cores are shared: the fastest
+   is the least disturbed), and the ratio to the right-hand side (target <= 2).
 2. The error one remesh adds: T = exp(-|x - c0|^2 / 2), c0 = (5, 7.5) cm, evaluated at the
    particles, remeshed, against the same T at the nodes (max |.|, of an amplitude 1), per scheme, at
    n = 64 and 128 and t = 0.1, 5, 10 s; beside it the largest deviation of a remeshed uniform field,
@@ -29,11 +29,14 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from record import add_options, parse, recorded  # the sibling module (this folder is on sys.path when run)
-from sphstudy.motion import moving as mv
+from sphstudy.motion.flows import taylor_green
+from sphstudy.motion.heat import brookshaw_rhs
+from sphstudy.motion.neighbour_lists import periodic_pairs
+from sphstudy.sph.kernels import kernel_arrays, KERNEL_FLAGS, kernel_w, SUPPORT_FACTORS
 from sphstudy.motion import remedies as rm
 
 L, U0, DT, H_OVER_DX, KERNEL = 20.0, 1.0, 0.02, 1.25, "cubic_spline"
-FLAG = mv.KERNEL_FLAGS[KERNEL]
+FLAG = KERNEL_FLAGS[KERNEL]
 C0 = (5.0, 7.5)
 # (cost n, remesh error n's, their times s, run n, run t_end s); --tiny: 16 x 16 to a fraction of
 # a second, one round; its numbers measure nothing.
@@ -48,7 +51,7 @@ def lattice(n):
 
 def velocity(x, y):
     u, v = np.empty_like(x), np.empty_like(x)
-    return mv.taylor_green(x, y, U0, L, u, v)
+    return taylor_green(x, y, U0, L, u, v)
 
 
 def rk4_step(x, y, dt):
@@ -109,19 +112,19 @@ def costs(n, repeats):
     h = H_OVER_DX * dx
     x, y = (v % L for v in advected(*lattice(n), 5.0))
     T = gaussian(x, y)
-    reach = mv.SUPPORT_FACTORS[FLAG] * h
-    pi, pj = mv.periodic_pairs(x, y, L, reach, Ly=L)
+    reach = SUPPORT_FACTORS[FLAG] * h
+    pi, pj = periodic_pairs(x, y, L, reach, Ly=L)
     out = np.empty(x.size)
     evolving = np.arange(x.size)
     functions = {f"remesh, {s}": (lambda s=s: rm.remesh(x, y, T, L, n, s)) for s in rm.REMESH_SCHEMES}
     functions["Fickian shift"] = lambda: rm.fickian_shift(x, y, T, pi, pj, FLAG, h, dx * dx, L)
-    functions["Brookshaw RHS"] = lambda: mv.brookshaw_rhs(x, y, T, pi, pj, FLAG, h, dx * dx, 1e-3, L,
-                                                          evolving, out, L)
-    functions["pair search (moving.periodic_pairs)"] = lambda: mv.periodic_pairs(x, y, L, reach, Ly=L)
+    functions["Brookshaw RHS"] = lambda: brookshaw_rhs(x, y, T, pi, pj, FLAG, h, dx * dx, 1e-3, L,
+                                                       evolving, out, L)
+    functions["pair search (periodic_pairs)"] = lambda: periodic_pairs(x, y, L, reach, Ly=L)
     best = fastest(functions, repeats)
     rhs = best["Brookshaw RHS"]
     print(f"## Cost at n = {n} ({x.size} particles, t = 5 s, {pi.size} pairs within the support)\n")
-    print(f"brookshaw_rhs{inspect.signature(mv.brookshaw_rhs)}\n")
+    print(f"brookshaw_rhs{inspect.signature(brookshaw_rhs)}\n")
     print("| | CPU ms | / Brookshaw RHS | target |")
     print("|---|---|---|---|")
     for name, cost in best.items():
@@ -193,10 +196,10 @@ def minimum_image_distance(x, y, xs, ys):
 
 def disorder(x, y, h, volume):
     """(standard deviation of C, of nearest-neighbour distance / its mean, largest / smallest)."""
-    pi, pj = pairs_of(x, y, mv.SUPPORT_FACTORS[FLAG] * h)
+    pi, pj = pairs_of(x, y, SUPPORT_FACTORS[FLAG] * h)
     d = minimum_image_distance(x[pi], y[pi], x[pj], y[pj])
-    w = volume * mv.kernel_arrays(FLAG, d, h)[0]
-    c = np.full(x.size, volume * mv.kernel_w(FLAG, 0.0, h))
+    w = volume * kernel_arrays(FLAG, d, h)[0]
+    c = np.full(x.size, volume * kernel_w(FLAG, 0.0, h))
     np.add.at(c, pi, w)
     np.add.at(c, pj, w)
     near = cKDTree(np.c_[x, y], boxsize=(L, L)).query(np.c_[x, y], k=2)[0][:, 1]
@@ -220,7 +223,7 @@ def shifting(n, t_end):
         for _ in range(int(round(t_end / DT))):
             x, y = (v % L for v in rk4_step(x, y, DT))
             if shifted:
-                xs, ys, T = rm.fickian_shift(x, y, T, *pairs_of(x, y, mv.SUPPORT_FACTORS[FLAG] * h), FLAG,
+                xs, ys, T = rm.fickian_shift(x, y, T, *pairs_of(x, y, SUPPORT_FACTORS[FLAG] * h), FLAG,
                                              h, volume, L)
                 largest = max(largest, minimum_image_distance(x, y, xs, ys).max())
                 x, y = xs, ys

@@ -6,7 +6,10 @@ import pytest
 from sphstudy import Case, CaseError, run_case
 from sphstudy.methods import stability
 from sphstudy.stepping.integrators import INTEGRATORS
-from sphstudy.sph.kernels import KERNELS
+from sphstudy.sph.consistent import SMALLEST_PIVOT, conditioned, fits_on_lattice
+from sphstudy.sph.kernels import KERNEL_FLAGS, KERNELS
+from sphstudy.motion.heat import _moment_solve, consistent_rhs
+from sphstudy.motion.neighbour_lists import periodic_pairs
 from sphstudy.methods.operators import assemble, assemble_full, sph_pairs
 from sphstudy.sph.particles import dirichlet, wall_images, lattice, no_ghosts
 from sphstudy.running.solver import RunFailure, build
@@ -241,3 +244,43 @@ def test_operator_is_not_symmetric_and_implicit_steps_solve_it():
     u1 = integrate("backward_euler", op, u0, dt, [1]).states[0]
     residual = u1 - dt * (op.A @ u1) - u0 - dt * op.b
     assert np.abs(residual).max() <= 1e-10 * 100.0
+
+
+def moment_matrix_with_last_pivot(pivot):
+    """A 5 x 5 moment-like matrix D C D (D = powers of 2, so its Jacobi scaling is exactly C) whose
+    Cholesky factorisation ends with the squared pivot ``pivot`` times its largest diagonal entry:
+    C = I but for C_34 = C_43 = sqrt(1 - pivot). Its eigenvalue ratio is far below ``pivot``."""
+    C = np.eye(5)
+    C[3, 4] = C[4, 3] = np.sqrt(1.0 - pivot)
+    D = np.diag(2.0 ** np.arange(-2, 3))
+    return D @ C @ D
+
+
+@pytest.mark.parametrize("side", [1.0 - 1e-3, 1.0 + 1e-3])
+def test_the_fixed_and_moving_paths_call_a_moment_matrix_singular_alike(side):
+    # One criterion: before, the fixed operator tested the eigenvalue ratio (1e-10) and the moving
+    # particles' solve the Jacobi-scaled pivot (1e-10), so a matrix between the two got two verdicts.
+    M = moment_matrix_with_last_pivot(side * SMALLEST_PIVOT)
+    fixed = bool(conditioned(M[None])[0])
+    upper = M[np.triu_indices(5)][None]
+    beta = np.full((1, 5), np.nan)
+    moving = _moment_solve(upper, 0, np.empty((5, 5)), np.empty(5), np.empty(5), beta)
+    assert fixed == moving == (side > 1.0)
+    if moving:  # and solves M beta = (0, 0, 1, 0, 1) (to the accuracy its condition allows)
+        np.testing.assert_allclose(beta[0], np.linalg.solve(M, [0, 0, 1, 0, 1]), rtol=1e-3)
+
+
+@pytest.mark.parametrize("kernel", sorted(KERNELS))
+def test_the_moving_path_refuses_the_lattice_the_planning_refuses(kernel):
+    # Just inside the support the diagonal neighbours' weight is ~0: the moving particles' solve
+    # (scaled to a unit diagonal) passed such a matrix, which the fixed operator refuses.
+    n = 12
+    x, y = (v.ravel().astype(float) for v in np.meshgrid(np.arange(n), np.arange(n)))
+    flag = KERNEL_FLAGS[kernel]
+    reach = np.sqrt(2.0) / KERNELS[kernel].support_factor
+    for h, fits in ((reach * (1 + 1e-9), False), (reach * 1.01, True)):
+        pi, pj = periodic_pairs(x, y, float(n), KERNELS[kernel].support(h), Ly=float(n))
+        out = np.empty(n * n)
+        bad = consistent_rhs(x, y, np.ones(n * n), pi, pj, flag, h, 1.0, 1.0, float(n), np.arange(n * n),
+                             out, float(n))
+        assert fits_on_lattice(KERNELS[kernel], h) == fits and bad == (0 if fits else n * n)

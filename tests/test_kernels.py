@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from sphstudy.sph.kernels import KERNELS
+from sphstudy.sph.kernels import KERNEL_FLAGS, KERNELS, SUPPORT_FACTORS, flag_of, kernel_arrays
 
 KERNEL_NAMES = sorted(KERNELS)
 H = 0.7  # cm, any positive value
@@ -52,3 +52,21 @@ def test_second_moment_matches_hand_integral(name, second):
     k = KERNELS[name]
     value, _ = quad(lambda r: np.pi * r**3 * k.value(r, H), 0, k.support(H), points=[H, 2 * H])
     assert value == pytest.approx(second * H**2, rel=1e-10)
+
+
+def test_the_compiled_loops_flags_are_the_registrys():
+    assert list(KERNEL_FLAGS) == list(KERNELS) and sorted(KERNEL_FLAGS.values()) == list(range(len(KERNELS)))
+    for name, kernel in KERNELS.items():
+        assert flag_of(name) == KERNEL_FLAGS[name]
+        assert SUPPORT_FACTORS[KERNEL_FLAGS[name]] == kernel.support_factor
+        # the flag's compiled kernel is this kernel (zeroth moment 1, support where the registry says)
+        r = np.linspace(0.0, 1.5 * kernel.support(H), 3001)
+        w, dw = kernel_arrays(KERNEL_FLAGS[name], r, H)
+        np.testing.assert_allclose(w, kernel.value(r, H), rtol=1e-12, atol=1e-14 * kernel.value(0.0, H))
+        np.testing.assert_allclose(dw, kernel.dwdr(r, H), rtol=1e-12, atol=1e-14 * np.abs(dw).max())
+
+
+@pytest.mark.parametrize("name", ["gaussian", "Cubic_Spline", ""])
+def test_an_unknown_kernel_name_is_refused(name):
+    with pytest.raises(ValueError, match="unknown kernel"):
+        flag_of(name)

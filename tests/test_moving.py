@@ -1,14 +1,16 @@
-"""Lagrangian SPH in plane Couette flow (sphstudy.motion.moving): the periodic cell list against scipy's
-periodic kd-tree, the Verlet list's schedule against a list rebuilt at every stage (and a control
-that a too long interval is caught), the numba kernels against the numpy ones, Brookshaw's
-conservation and direction, the consistent Laplacian's exactness on quadratics at sheared positions,
-and the lattice's return at integer strain."""
+"""Lagrangian SPH in plane Couette flow (sphstudy.motion: flows, neighbour_lists, heat): the
+periodic cell list against scipy's periodic kd-tree, the Verlet list's schedule against a list
+rebuilt at every stage (and a control that a too long interval is caught), the numba kernels
+against the numpy ones, Brookshaw's conservation and direction, the consistent Laplacian's
+exactness on quadratics at sheared positions, the lattice's return at integer strain, and unknown
+names refused."""
 import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from sphstudy.motion import moving as mv
-from sphstudy.sph.kernels import KERNELS
+from sphstudy.motion.heat import FlowHeat, MovingHeat, RHS, ShearedRowsHeat, SingularMoments
+from sphstudy.motion.neighbour_lists import DEFAULT_SKIN, periodic_pairs, VerletList
+from sphstudy.sph.kernels import KERNELS, kernel_arrays, KERNEL_FLAGS, SUPPORT_FACTORS
 from sphstudy.scenes.couette import channel_particles
 
 H, N_ROWS, GAMMA, H_OVER_DX, ALPHA = 5.0, 21, 0.8, 1.25, 1.3
@@ -40,20 +42,20 @@ def as_set(pi, pj):
 def rhs(x, y, T, pairs, sc, laplacian="brookshaw", evolving=None, kernel="cubic_spline", h=H_SPH):
     evolving = sc.evolving if evolving is None else evolving
     out = np.full(evolving.size, np.nan)
-    result = mv.RHS[laplacian](x, y, T, *pairs, mv.KERNEL_FLAGS[kernel], h, sc.volume, ALPHA,
-                               sc.motion.Lx, evolving, out)
+    result = RHS[laplacian](x, y, T, *pairs, KERNEL_FLAGS[kernel], h, sc.volume, ALPHA,
+                         sc.motion.Lx, evolving, out)
     return out, result
 
 
-@pytest.mark.parametrize("name", sorted(mv.KERNEL_FLAGS))
+@pytest.mark.parametrize("name", sorted(KERNEL_FLAGS))
 def test_numba_kernels_equal_the_numpy_ones(name):
     kernel, h = KERNELS[name], 0.37
     r = np.concatenate([np.linspace(0.0, 1.2 * kernel.support(h), 997), h * np.arange(4.0)])
-    w, dw = mv.kernel_arrays(mv.KERNEL_FLAGS[name], r, h)
+    w, dw = kernel_arrays(KERNEL_FLAGS[name], r, h)
     np.testing.assert_allclose(w, kernel.value(r, h), rtol=1e-12, atol=1e-14 * kernel.value(0.0, h))
     scale = np.abs(kernel.dwdr(r, h)).max()
     np.testing.assert_allclose(dw, kernel.dwdr(r, h), rtol=1e-12, atol=1e-14 * scale)
-    assert mv.SUPPORT_FACTORS[mv.KERNEL_FLAGS[name]] == kernel.support_factor
+    assert SUPPORT_FACTORS[KERNEL_FLAGS[name]] == kernel.support_factor
     assert np.all(w[r >= kernel.support(h)] == 0.0) and np.all(dw[r >= kernel.support(h)] == 0.0)
 
 
@@ -63,7 +65,7 @@ def test_periodic_cell_list_equals_the_periodic_kd_tree(strain):
     x, y = sc.motion.positions(strain / GAMMA)
     assert np.all((0.0 <= x) & (x < sc.motion.Lx))
     radius = 1.4 * SUPPORT
-    assert as_set(*mv.periodic_pairs(x, y, sc.motion.Lx, radius)) == reference_pairs(x, y, sc.motion.Lx, radius)
+    assert as_set(*periodic_pairs(x, y, sc.motion.Lx, radius)) == reference_pairs(x, y, sc.motion.Lx, radius)
 
 
 def test_periodic_cell_list_on_scattered_points_and_its_filters():
@@ -71,13 +73,13 @@ def test_periodic_cell_list_on_scattered_points_and_its_filters():
     Lx, radius = 4.3, 0.61
     x, y = rng.uniform(0.0, Lx, 900), rng.uniform(-1.0, 3.0, 900)
     reference = reference_pairs(x, y, Lx, radius)
-    assert as_set(*mv.periodic_pairs(x, y, Lx, radius)) == reference
+    assert as_set(*periodic_pairs(x, y, Lx, radius)) == reference
     needed = rng.random(900) < 0.3
     ymax = 0.4
     filtered = {(i, j) for i, j in reference if (needed[i] or needed[j]) and abs(y[i] - y[j]) < ymax}
-    assert as_set(*mv.periodic_pairs(x, y, Lx, radius, needed, ymax)) == filtered
+    assert as_set(*periodic_pairs(x, y, Lx, radius, needed, ymax)) == filtered
     with pytest.raises(ValueError):
-        mv.periodic_pairs(x, y, Lx, Lx / 2.5)
+        periodic_pairs(x, y, Lx, Lx / 2.5)
 
 
 def inside_support(pairs, x, y, Lx, support):
@@ -101,7 +103,7 @@ def scheduled_against_fresh(verlet, sc, T):
     worst, same = 0.0, True
     for t in stage_times():
         x, y = sc.motion.positions(t)
-        fresh = mv.periodic_pairs(x, y, sc.motion.Lx, SUPPORT, verlet.needed)
+        fresh = periodic_pairs(x, y, sc.motion.Lx, SUPPORT, verlet.needed)
         listed = verlet.pairs(t)
         mine, everything = (inside_support(p, x, y, sc.motion.Lx, SUPPORT) for p in (listed, fresh))
         same &= np.array_equal(mine, everything)
@@ -116,19 +118,19 @@ def test_verlet_schedule_misses_no_pair_and_a_too_long_interval_is_caught():
     T = np.random.default_rng(3).uniform(0.0, 1.0, sc.motion.x0.size)
     needed = np.zeros(T.size, bool)
     needed[sc.evolving] = True
-    verlet = mv.VerletList(sc.motion, SUPPORT, needed=needed)
-    assert verlet.interval == pytest.approx(mv.DEFAULT_SKIN / GAMMA)  # skin / (gamma reach)
+    verlet = VerletList(sc.motion, SUPPORT, needed=needed)
+    assert verlet.interval == pytest.approx(DEFAULT_SKIN / GAMMA)  # skin / (gamma reach)
     worst, same = scheduled_against_fresh(verlet, sc, T)
     assert same and worst <= 1e-13
     span = stage_times()[-1]
     assert verlet.rebuilds >= 3  # the run spans several windows, each 2 intervals long
     assert verlet.rebuilds == np.ceil(span / (2 * verlet.interval))  # none wasted on round-off
     # Control: the same skin trusted three times as long misses pairs, and the test sees it.
-    careless = mv.VerletList(sc.motion, SUPPORT, needed=needed, interval=3 * verlet.interval)
+    careless = VerletList(sc.motion, SUPPORT, needed=needed, interval=3 * verlet.interval)
     worst, same = scheduled_against_fresh(careless, sc, T)
     assert not same and worst > 1e-6
     # And without a skin the list must be rebuilt at every new time.
-    bare = mv.VerletList(sc.motion, SUPPORT, skin=0.0)
+    bare = VerletList(sc.motion, SUPPORT, skin=0.0)
     for t in (0.0, 0.0, 0.1, 0.2):
         bare.pairs(t)
     assert bare.rebuilds == 3
@@ -137,7 +139,7 @@ def test_verlet_schedule_misses_no_pair_and_a_too_long_interval_is_caught():
 def test_brookshaw_conserves_heat_and_sends_it_from_hot_to_cold():
     sc = scene()
     x, y = sc.motion.positions(0.37 / GAMMA)
-    pairs = mv.periodic_pairs(x, y, sc.motion.Lx, SUPPORT * 1.3)  # extra pairs beyond the support
+    pairs = periodic_pairs(x, y, sc.motion.Lx, SUPPORT * 1.3)  # extra pairs beyond the support
     everyone = np.arange(x.size)
     T = np.random.default_rng(5).normal(size=x.size)
     f, _ = rhs(x, y, T, pairs, sc, evolving=everyone)
@@ -169,7 +171,7 @@ def test_consistent_rhs_is_exact_on_quadratics_at_sheared_positions(strain, kern
     x, y = sc.motion.positions(strain / GAMMA)
     a, b, c, d, e, f = QUADRATIC
     T = a + b * x + c * y + d * x * x + e * x * y + f * y * y
-    pairs = mv.periodic_pairs(x, y, sc.motion.Lx, 1.2 * support)
+    pairs = periodic_pairs(x, y, sc.motion.Lx, 1.2 * support)
     out, bad = rhs(x, y, T, pairs, sc, "consistent", kernel=kernel)
     assert bad == 0
     xe = x[sc.evolving]
@@ -186,11 +188,11 @@ def test_consistent_rhs_flags_singular_moment_matrices():
     sc = scene()
     x, y = sc.motion.positions(0.0)
     h = 0.6 * DX  # each particle sees only its four lattice neighbours: five unknowns
-    pairs = mv.periodic_pairs(x, y, sc.motion.Lx, 2 * h)
+    pairs = periodic_pairs(x, y, sc.motion.Lx, 2 * h)
     out, bad = rhs(x, y, np.ones(x.size), pairs, sc, "consistent", h=h)
     assert bad == sc.evolving.size and np.isnan(out).all()
-    heat = mv.MovingHeat(sc.motion, sc.evolving, np.zeros(x.size), "consistent", h=h, volume=sc.volume)
-    with pytest.raises(mv.SingularMoments):
+    heat = MovingHeat(sc.motion, sc.evolving, np.zeros(x.size), "consistent", h=h, volume=sc.volume)
+    with pytest.raises(SingularMoments):
         heat(0.0, np.ones(sc.evolving.size), np.empty(sc.evolving.size))
 
 
@@ -209,8 +211,8 @@ def test_the_lattice_repeats_at_integer_strain():
     assert np.abs((at_half / DX + 0.5) % 1.0 - 0.5).max() > 0.4  # in between, rows are off it
     # The same field on the same set of positions: the same RHS at the same sites.
     Lx = sc.motion.Lx
-    f0, _ = rhs(x0, y0, field(x0, y0, Lx), mv.periodic_pairs(x0, y0, Lx, SUPPORT), sc)
-    f1, _ = rhs(x1, y1, field(x1, y1, Lx), mv.periodic_pairs(x1, y1, Lx, SUPPORT), sc)
+    f0, _ = rhs(x0, y0, field(x0, y0, Lx), periodic_pairs(x0, y0, Lx, SUPPORT), sc)
+    f1, _ = rhs(x1, y1, field(x1, y1, Lx), periodic_pairs(x1, y1, Lx, SUPPORT), sc)
     index0 = {(int(round(x0[p] / DX)) % sc.nx, sc.row[p]): k for k, p in enumerate(sc.evolving)}
     match = np.array([index0[int(round(x1[p] / DX)) % sc.nx, sc.row[p]] for p in sc.evolving])
     assert np.any(match != np.arange(match.size))  # the particles did move
@@ -221,15 +223,15 @@ def test_moving_heat_uses_each_stage_time_and_the_held_temperatures():
     sc = scene()
     held = np.zeros(sc.motion.x0.size)
     held[sc.bottom], held[sc.top] = 1.0, -2.0
-    heat = mv.MovingHeat(sc.motion, sc.evolving, held, "brookshaw", h=H_OVER_DX * sc.dx, volume=sc.volume,
-                         alpha=ALPHA)
+    heat = MovingHeat(sc.motion, sc.evolving, held, "brookshaw", h=H_OVER_DX * sc.dx, volume=sc.volume,
+                      alpha=ALPHA)
     u = np.random.default_rng(1).uniform(size=sc.evolving.size)
     T = np.zeros(sc.motion.x0.size)
     T[sc.bottom], T[sc.top], T[sc.evolving] = 1.0, -2.0, u
     for t in (0.0, 0.3, 0.31, 2.9, 0.1):  # also backwards in time
         out = heat(t, u, np.empty(u.size))
         x, y = sc.motion.positions(t)
-        expected, _ = rhs(x, y, T, mv.periodic_pairs(x, y, sc.motion.Lx, SUPPORT), sc)
+        expected, _ = rhs(x, y, T, periodic_pairs(x, y, sc.motion.Lx, SUPPORT), sc)
         np.testing.assert_allclose(out, expected, rtol=0, atol=1e-13 * np.abs(expected).max())
     assert not np.allclose(heat(0.0, u, np.empty(u.size)), heat(0.3, u, np.empty(u.size)))
 
@@ -240,13 +242,13 @@ def test_the_row_stencil_is_the_neighbour_lists_right_hand_side(laplacian, kerne
     """Rows that move rigidly see their neighbours at one set of offsets: the weights once per row
     (ShearedRowsHeat) give MovingHeat's right-hand side (a Verlet list, weights per pair), at
     sheared, wrapped and integer strains, held rows at their value."""
-    support = mv.SUPPORT_FACTORS[mv.KERNEL_FLAGS[kernel]] * H_SPH
+    support = SUPPORT_FACTORS[KERNEL_FLAGS[kernel]] * H_SPH
     sc = scene(support=support)
     held = np.zeros(sc.motion.x0.size)
     held[sc.bottom], held[sc.top] = 1.0, -2.0
     arguments = dict(laplacian=laplacian, kernel=kernel, h=H_SPH, volume=sc.volume, alpha=ALPHA)
-    general = mv.MovingHeat(sc.motion, sc.evolving, held, **arguments)
-    stencil = mv.ShearedRowsHeat(sc.motion, sc.nx, sc.evolving, held, **arguments)
+    general = MovingHeat(sc.motion, sc.evolving, held, **arguments)
+    stencil = ShearedRowsHeat(sc.motion, sc.nx, sc.evolving, held, **arguments)
     u = np.random.default_rng(7).uniform(-1.0, 1.0, sc.evolving.size)
     for t in (0.0, 0.37 / GAMMA, 1.0 / GAMMA, 2.71 / GAMMA, 13.3 / GAMMA):
         expected = general(t, u, np.empty(u.size))
@@ -255,7 +257,22 @@ def test_the_row_stencil_is_the_neighbour_lists_right_hand_side(laplacian, kerne
 
 
 def test_the_row_stencil_needs_whole_rows():
-    sc = scene(support=mv.SUPPORT_FACTORS[0] * H_SPH)
+    sc = scene(support=SUPPORT_FACTORS[0] * H_SPH)
     held = np.zeros(sc.motion.x0.size)
     with pytest.raises(ValueError, match="whole consecutive rows"):
-        mv.ShearedRowsHeat(sc.motion, sc.nx, sc.evolving[1:], held, h=H_SPH, volume=sc.volume)
+        ShearedRowsHeat(sc.motion, sc.nx, sc.evolving[1:], held, h=H_SPH, volume=sc.volume)
+
+
+@pytest.mark.parametrize("laplacian, kernel", [("brookshw", "cubic_spline"), ("Consistent", "cubic_spline"),
+                                               ("brookshaw", "gaussian")])
+def test_an_unknown_laplacian_or_kernel_is_refused_by_every_moving_right_hand_side(laplacian, kernel):
+    # The row stencil ran any name but "consistent" as Brookshaw.
+    sc = scene()
+    held = np.zeros(sc.motion.x0.size)
+    common = dict(laplacian=laplacian, kernel=kernel, h=H_SPH, volume=sc.volume)
+    with pytest.raises(ValueError, match="unknown"):
+        ShearedRowsHeat(sc.motion, sc.nx, sc.evolving, held, **common)
+    with pytest.raises(ValueError, match="unknown"):
+        MovingHeat(sc.motion, sc.evolving, held, **common)
+    with pytest.raises(ValueError, match="unknown"):
+        FlowHeat(laplacian, kernel, H_SPH, sc.volume, ALPHA, 5.0, 1.0, 16)

@@ -1,16 +1,21 @@
 """Moving particles in a box periodic in x and y, carried by the Taylor-Green cellular flow
-(sphstudy.motion.moving): the doubly periodic cell list against scipy's periodic kd-tree, Brookshaw's
-conservation and the consistent Laplacian's exactness on quadratics at positions the flow has
-disordered (and their invariance under a shift across the wrap), the velocity against its stream
-function, the displacement-triggered list against one rebuilt at every stage (and a control that a
-too loose trigger is caught), FlowHeat at rest against the fixed Brookshaw operator, and the
-disorder measures on the lattice (the lattice factor's error) and after the flow."""
+(sphstudy.motion: flows, neighbour_lists, heat, disorder): the doubly periodic cell list against
+scipy's periodic kd-tree, Brookshaw's conservation and the consistent Laplacian's exactness on
+quadratics at positions the flow has disordered (and their invariance under a shift across the
+wrap), the velocity against its stream function, the displacement-triggered list against one
+rebuilt at every stage (and a control that a too loose trigger is caught), FlowHeat at rest against
+the fixed Brookshaw operator, and the disorder measures on the lattice (the lattice factor's
+error) and after the flow."""
 import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from sphstudy.motion import moving as mv
-from sphstudy.stepping.integrators import runge_kutta
+from sphstudy.motion.disorder import disorder
+from sphstudy.motion.flows import taylor_green, wrap_into
+from sphstudy.motion.heat import brookshaw_rhs, consistent_rhs, FlowHeat, moment_matrices, SingularMoments
+from sphstudy.motion.neighbour_lists import DisplacementList, periodic_pairs
+from sphstudy.sph.kernels import KERNEL_FLAGS
+from sphstudy.stepping.runge_kutta import runge_kutta
 from sphstudy.sph.kernels import KERNELS
 from sphstudy.sph.laplacians import brookshaw_pairs
 from sphstudy.study.lattice_factor import lattice_factor
@@ -19,7 +24,7 @@ N, L, H_OVER_DX, ALPHA, U0 = 32, 8.0, 1.25, 1.3, 1.0
 DX = L / N
 H = H_OVER_DX * DX
 VOLUME = DX * DX
-CUBIC = mv.KERNEL_FLAGS["cubic_spline"]
+CUBIC = KERNEL_FLAGS["cubic_spline"]
 SUPPORT = 2.0 * H
 
 
@@ -31,8 +36,8 @@ def lattice(n=N, box=L):
 
 def advected(times, n=N, box=L, dt=0.05):
     """The lattice's positions carried by the flow (RK4) to each of ``times`` (s), unwrapped."""
-    heat = mv.FlowHeat("brookshaw", "cubic_spline", H_OVER_DX * box / n, (box / n) ** 2, ALPHA, box,
-                       U0, n * n)
+    heat = FlowHeat("brookshaw", "cubic_spline", H_OVER_DX * box / n, (box / n) ** 2, ALPHA, box,
+                    U0, n * n)
     steps = [int(round(t / dt)) for t in times]
     states = runge_kutta("rk4", heat, np.concatenate([np.zeros(n * n), *lattice(n, box)]), 0.0, dt,
                          steps).states
@@ -40,7 +45,7 @@ def advected(times, n=N, box=L, dt=0.05):
 
 
 def wrapped(v, box=L):
-    return mv.wrap_into(np.ascontiguousarray(v, float), box, np.empty(len(v)))
+    return wrap_into(np.ascontiguousarray(v, float), box, np.empty(len(v)))
 
 
 def reference_pairs(x, y, Lx, Ly, radius):
@@ -70,30 +75,30 @@ def test_doubly_periodic_cell_list_equals_the_periodic_kd_tree(disordered):
     Lx, Ly, radius = 4.3, 3.1, 0.61
     x, y = rng.uniform(-Lx, 2 * Lx, 1500), rng.uniform(-0.5 * Ly, 1.5 * Ly, 1500)  # wrapped inside
     reference = reference_pairs(x, y, Lx, Ly, radius)
-    assert as_set(*mv.periodic_pairs(x, y, Lx, radius, Ly=Ly)) == reference
+    assert as_set(*periodic_pairs(x, y, Lx, radius, Ly=Ly)) == reference
     needed = rng.random(x.size) < 0.3
     filtered = {(i, j) for i, j in reference if needed[i] or needed[j]}
-    assert as_set(*mv.periodic_pairs(x, y, Lx, radius, needed, Ly=Ly)) == filtered
-    listed = mv.DisplacementList(radius, 0.0, Lx, Ly).pairs(x, y)  # its own order: runs of pi
+    assert as_set(*periodic_pairs(x, y, Lx, radius, needed, Ly=Ly)) == filtered
+    listed = DisplacementList(radius, 0.0, Lx, Ly).pairs(x, y)  # its own order: runs of pi
     assert as_set(*listed, canonical=False) == reference
     for x, y in disordered:
         for radius in (SUPPORT, 1.4 * SUPPORT, 0.2 * L):
-            assert as_set(*mv.periodic_pairs(x, y, L, radius, Ly=L)) == reference_pairs(x, y, L, L, radius)
+            assert as_set(*periodic_pairs(x, y, L, radius, Ly=L)) == reference_pairs(x, y, L, L, radius)
     with pytest.raises(ValueError, match="Ly"):
-        mv.periodic_pairs(x, y, L, 0.3 * L, Ly=0.8 * L)
+        periodic_pairs(x, y, L, 0.3 * L, Ly=0.8 * L)
 
 
 def test_brookshaw_conserves_heat_at_disordered_positions(disordered):
     x, y = (wrapped(v) for v in disordered[1])
     everyone = np.arange(x.size)
-    pairs = mv.periodic_pairs(x, y, L, 1.3 * SUPPORT, Ly=L)  # and pairs beyond the support
+    pairs = periodic_pairs(x, y, L, 1.3 * SUPPORT, Ly=L)  # and pairs beyond the support
     T = np.random.default_rng(5).normal(size=x.size)
-    out = mv.brookshaw_rhs(x, y, T, *pairs, CUBIC, H, VOLUME, ALPHA, L, everyone, np.empty(x.size), L)
+    out = brookshaw_rhs(x, y, T, *pairs, CUBIC, H, VOLUME, ALPHA, L, everyone, np.empty(x.size), L)
     # sum_i V dT_i/dt = V sum over pairs K_ij [(T_i - T_j) + (T_j - T_i)] = 0: the box is closed.
     assert abs(out.sum()) <= 1e-13 * np.abs(out).sum()
     hot = np.zeros(x.size)
     hot[0] = 1.0  # at the corner: its neighbours across both wraps warm up
-    out = mv.brookshaw_rhs(x, y, hot, *pairs, CUBIC, H, VOLUME, ALPHA, L, everyone, np.empty(x.size), L)
+    out = brookshaw_rhs(x, y, hot, *pairs, CUBIC, H, VOLUME, ALPHA, L, everyone, np.empty(x.size), L)
     d = np.hypot(*(v - v[0] - L * np.round((v - v[0]) / L) for v in (x, y)))
     near = (d > 0) & (d < SUPPORT)
     assert out[0] < 0 and np.all(out[near] > 0) and np.all(out[~near & (d > 0)] == 0.0)
@@ -105,7 +110,7 @@ QUADRATIC = (0.7, -0.3, 0.45, 0.12, -0.21, 0.33)  # a + b x + c y + d x^2 + e x 
 
 def consistent(x, y, T, pairs):
     out = np.empty(x.size)
-    bad = mv.consistent_rhs(x, y, T, *pairs, CUBIC, H, VOLUME, ALPHA, L, np.arange(x.size), out, L)
+    bad = consistent_rhs(x, y, T, *pairs, CUBIC, H, VOLUME, ALPHA, L, np.arange(x.size), out, L)
     return out, bad
 
 
@@ -116,14 +121,14 @@ def test_consistent_rhs_is_exact_on_quadratics_at_disordered_positions(disordere
     x, y = (wrapped(v) for v in disordered[which])
     a, b, c, d, e, f = QUADRATIC
     T = a + b * x + c * y + d * x * x + e * x * y + f * y * y
-    pairs = mv.periodic_pairs(x, y, L, 1.2 * SUPPORT, Ly=L)
+    pairs = periodic_pairs(x, y, L, 1.2 * SUPPORT, Ly=L)
     out, bad = consistent(x, y, T, pairs)
     assert bad == 0
     inside = (np.minimum(x, L - x) > SUPPORT) & (np.minimum(y, L - y) > SUPPORT)
     assert inside.sum() > x.size // 3
     np.testing.assert_allclose(out[inside], ALPHA * 2 * (d + f), rtol=1e-9)
     xs, ys = wrapped(x + 0.5 * L), wrapped(y + 0.5 * L)
-    shifted, bad = consistent(xs, ys, T, mv.periodic_pairs(xs, ys, L, 1.2 * SUPPORT, Ly=L))
+    shifted, bad = consistent(xs, ys, T, periodic_pairs(xs, ys, L, 1.2 * SUPPORT, Ly=L))
     assert bad == 0
     across = inside & (np.minimum(xs, L - xs) < SUPPORT) & (np.minimum(ys, L - ys) < SUPPORT)
     assert across.sum() > 10
@@ -144,7 +149,7 @@ def test_the_velocity_is_the_stream_functions_curl_and_divergence_free():
     e = 1e-4
 
     def velocity(x, y):
-        return mv.taylor_green(x, y, U0, L, np.empty(x.size), np.empty(x.size))
+        return taylor_green(x, y, U0, L, np.empty(x.size), np.empty(x.size))
 
     u, v = velocity(x, y)
     # Central differences: errors O(e^2 k^3 U0 / k) ~ 1e-10, round-off ~ 1e-16 U0 / (k e) ~ 1e-11.
@@ -167,9 +172,9 @@ def against_fresh_lists(heat, dt=0.05, steps=40):
         heat(t, state, out)
         T, x, y = heat.split(state)
         x, y = wrapped(x, heat.Lx), wrapped(y, heat.Ly)
-        fresh = mv.periodic_pairs(x, y, heat.Lx, heat.reach, Ly=heat.Ly)
-        expected = mv.brookshaw_rhs(x, y, T, *fresh, heat.flag, heat.h, heat.volume, heat.alpha,
-                                    heat.Lx, heat.everyone, np.empty(n), heat.Ly)
+        fresh = periodic_pairs(x, y, heat.Lx, heat.reach, Ly=heat.Ly)
+        expected = brookshaw_rhs(x, y, T, *fresh, heat.flag, heat.h, heat.volume, heat.alpha,
+                                 heat.Lx, heat.everyone, np.empty(n), heat.Ly)
         worst[0] = max(worst[0], np.abs(out[:n] - expected).max() / np.abs(expected).max())
         calls[0] += 1
         return out
@@ -182,7 +187,7 @@ def test_the_displacement_list_misses_no_pair_and_a_loose_trigger_is_caught():
     """A 16 x 16 box of 4 cm: the support is a quarter of a cell, so neighbours move apart almost
     as fast as they move (k reach ~ 1), and 2 s (160 stages) turn the corners' strain to e^3."""
     def heat():
-        return mv.FlowHeat("brookshaw", "cubic_spline", H_OVER_DX * 0.25, 0.0625, ALPHA, 4.0, U0, 256)
+        return FlowHeat("brookshaw", "cubic_spline", H_OVER_DX * 0.25, 0.0625, ALPHA, 4.0, U0, 256)
 
     checked = heat()
     worst, calls = against_fresh_lists(checked)
@@ -191,7 +196,7 @@ def test_the_displacement_list_misses_no_pair_and_a_loose_trigger_is_caught():
     assert 3 <= checked.neighbours.rebuilds < calls / 4  # reused across steps, yet rebuilt
     careless = heat()  # Control: the trigger at 2 skin (the list trusted four times too long).
     n = careless.neighbours
-    careless.neighbours = mv.DisplacementList(n.reach, n.skin, n.Lx, n.Ly, threshold=2 * n.skin)
+    careless.neighbours = DisplacementList(n.reach, n.skin, n.Lx, n.Ly, threshold=2 * n.skin)
     worst, _ = against_fresh_lists(careless)
     assert worst > 1e-6
 
@@ -199,7 +204,7 @@ def test_the_displacement_list_misses_no_pair_and_a_loose_trigger_is_caught():
 def test_flow_heat_at_rest_is_the_fixed_brookshaw_operator():
     x, y = lattice()
     T = np.random.default_rng(8).normal(size=x.size)
-    heat = mv.FlowHeat("brookshaw", "cubic_spline", H, VOLUME, ALPHA, L, 0.0, x.size)
+    heat = FlowHeat("brookshaw", "cubic_spline", H, VOLUME, ALPHA, L, 0.0, x.size)
     state = np.concatenate([T, x, y])
     kept = state.copy()
     out = heat(0.0, state, np.full(state.size, np.nan))
@@ -221,16 +226,16 @@ def test_flow_heat_at_rest_is_the_fixed_brookshaw_operator():
 def test_flow_heat_raises_on_a_singular_moment_matrix():
     x, y = lattice()
     h = 0.6 * DX  # each particle sees only its four lattice neighbours: five unknowns
-    heat = mv.FlowHeat("consistent", "cubic_spline", h, VOLUME, ALPHA, L, U0, x.size)
-    with pytest.raises(mv.SingularMoments):
+    heat = FlowHeat("consistent", "cubic_spline", h, VOLUME, ALPHA, L, U0, x.size)
+    with pytest.raises(SingularMoments):
         heat(0.0, np.concatenate([np.ones(x.size), x, y]), np.empty(3 * x.size))
 
 
 def test_moment_matrices_are_the_sums_they_claim(disordered):
     x, y = (wrapped(v) for v in disordered[1])
     some = np.array([0, 5, 77, 500, x.size - 1])
-    pairs = mv.periodic_pairs(x, y, L, 1.1 * SUPPORT, Ly=L)
-    upper = mv.moment_matrices(x, y, *pairs, CUBIC, H, VOLUME, L, some, L)
+    pairs = periodic_pairs(x, y, L, 1.1 * SUPPORT, Ly=L)
+    upper = moment_matrices(x, y, *pairs, CUBIC, H, VOLUME, L, some, L)
     rows, columns = np.triu_indices(5)
     for k, i in enumerate(some):  # brute force over every particle, minimum image
         a, b = ((v - v[i] - L * np.round((v - v[i]) / L)) / H for v in (x, y))
@@ -243,7 +248,7 @@ def test_moment_matrices_are_the_sums_they_claim(disordered):
 
 def test_disorder_measures_on_the_lattice_and_after_the_flow(disordered):
     x, y = lattice()
-    on_lattice = mv.disorder(x, y, L, "cubic_spline", H, VOLUME)
+    on_lattice = disorder(x, y, L, "cubic_spline", H, VOLUME)
     assert on_lattice.spacing_ratio == pytest.approx(1.0, abs=1e-12)
     # Brookshaw's Laplacian of |r - r_i|^2 on the full lattice is 4 S(h/dx): the lattice factor.
     assert on_lattice.brookshaw_error == pytest.approx(abs(lattice_factor(H_OVER_DX) - 1.0), rel=1e-9)
@@ -259,7 +264,7 @@ def test_disorder_measures_on_the_lattice_and_after_the_flow(disordered):
     assert on_lattice.condition == pytest.approx(np.linalg.cond(s[:, None] * M * s[None, :]), rel=1e-9)
     previous = on_lattice
     for x, y in disordered:
-        measures = mv.disorder(x, y, L, "cubic_spline", H, VOLUME)
+        measures = disorder(x, y, L, "cubic_spline", H, VOLUME)
         assert measures.spacing_ratio > 1.2 * previous.spacing_ratio
         assert measures.condition > previous.condition
         assert measures.brookshaw_error > 3 * previous.brookshaw_error

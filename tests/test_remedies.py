@@ -15,7 +15,7 @@ from scipy.spatial import cKDTree
 
 from sphstudy.motion import remedies as rm
 from sphstudy.sph.kernels import KERNELS
-from sphstudy.motion.moving import KERNEL_FLAGS
+from sphstudy.sph.kernels import KERNEL_FLAGS
 
 L = 20.0
 K = 2.0 * np.pi / L

@@ -130,7 +130,7 @@ def test_the_co_moving_grid_over_1e8_steps_is_refused():
 
 def test_a_period_under_three_supports_is_refused_where_the_run_would_fail():
     from sphstudy.sph.kernels import KERNELS
-    from sphstudy.motion.moving import ShearedRowsHeat
+    from sphstudy.motion.heat import ShearedRowsHeat
     from sphstudy.scenes.couette import channel_particles
 
     # n = 21: dx = 1 cm, h = 1.25 cm, support 2.5 cm, 3 supports 7.5 cm: Lx = 8 runs, Lx = 7 cannot.

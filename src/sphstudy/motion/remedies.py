@@ -63,7 +63,9 @@ import numpy as np
 from numba import njit
 
 from ..common import jit_cache  # noqa: F401  (first: sets numba's cache folder before any @njit)
-from .moving import SUPPORT_FACTORS, _nearest, _offset, _slope, _wrapped, kernel_norm
+from ..sph.kernels import SUPPORT_FACTORS, kernel_norm, slope_of
+from .flows import _nearest, _wrapped
+from .heat import _offset
 
 PLAIN, NORMALISED, LABEL = 0, 1, 2
 REMESH_SCHEMES = {"plain": PLAIN, "normalised": NORMALISED, "label": LABEL}
@@ -359,7 +361,7 @@ def _pair_sums(x, y, T, pi, pj, kernel, h, volume, L, sums):
     s2 = (SUPPORT_FACTORS[kernel] * h) ** 2
     c = volume * kernel_norm(kernel, h) * inv_h  # V W'(r) = c f'(R)
     # i's sums stay in registers while pi stays the same (lists sorted by pi), as in
-    # moving.brookshaw_rhs; j's are added in place.
+    # heat.brookshaw_rhs; j's are added in place.
     current = pi[0] if pi.size else 0
     cx = cy = bxx = bxy = byy = rx = ry = 0.0
     for k in range(pi.size):
@@ -373,7 +375,7 @@ def _pair_sums(x, y, T, pi, pj, kernel, h, volume, L, sums):
         r2 = ddx * ddx + ddy * ddy
         if 0.0 < r2 < s2:
             r = math.sqrt(r2)
-            f = -c * _slope(kernel, r * inv_h) / r  # V (-W'/r) >= 0
+            f = -c * slope_of(kernel, r * inv_h) / r  # V (-W'/r) >= 0
             # grad_i C = sum_j V W' (x_i - x_j) / r = sum_j f d; seen from j, d changes sign,
             # while d d^T and (T_j - T_i) d do not.
             fx = f * ddx
@@ -470,7 +472,7 @@ def renormalised_gradient(x, y, T, pi, pj, kernel_flag, h, volume, L):
     """grad T (K / cm, shape (N, 2)) at the particles by the renormalised SPH gradient (module
     docstring), exact on linear fields where B_i is invertible. (pi, pj): each unordered pair once
     (pairs beyond the support add nothing), offsets by the minimum image in x and y (period L, cm);
-    h (cm), volume (cm^2), kernel_flag as ``moving.KERNEL_FLAGS``. Raises ``ValueError`` if some B_i
+    h (cm), volume (cm^2), kernel_flag as ``kernels.KERNEL_FLAGS``. Raises ``ValueError`` if some B_i
     is singular (a particle with no neighbours, or all of them on a line)."""
     sums = _sums(x, y, T, pi, pj, kernel_flag, h, volume, L)[3]
     grad_t = np.empty((sums.shape[0], 2))
@@ -487,7 +489,7 @@ def fickian_shift(x, y, T, pi, pj, kernel_flag, h, volume, L, coefficient=DEFAUL
     ``limit`` (a fraction of the spacing) is given; T_new = T + dr . grad T (renormalised). A
     particle whose neighbours lie on a line moves only along it (the one direction its gradient is
     known in), one without neighbours not at all. Arguments as ``renormalised_gradient``; the pairs
-    are those at (x, y), sorted by pi (as ``moving.periodic_pairs`` gives them) for speed."""
+    are those at (x, y), sorted by pi (as ``neighbour_lists.periodic_pairs`` gives them) for speed."""
     x, y, T, sums = _sums(x, y, T, pi, pj, kernel_flag, h, volume, L)
     x_new, y_new, T_new = (np.empty(x.size) for _ in range(3))
     largest = 0.0 if limit is None else float(limit) * math.sqrt(volume)
