@@ -1,4 +1,4 @@
-"""Cost of the right-hand sides of heat carried by the Taylor-Green cellular flow (sphstudy.motion.moving:
+"""Cost of the right-hand sides of heat carried by the Taylor-Green cellular flow (sphstudy.motion.heat:
 a box periodic in x and y, positions integrated, a displacement-triggered neighbour list).
 
 Run:  python benchmarks/periodic_step.py [--repeats 21]
@@ -18,8 +18,12 @@ import time
 import numpy as np
 
 from record import add_options, parse, recorded  # the sibling module (this folder is on sys.path when run)
-from sphstudy.motion import moving as mv
-from sphstudy.stepping.integrators import runge_kutta
+from sphstudy.motion.disorder import disorder
+from sphstudy.motion.flows import wrap_into
+from sphstudy.motion.heat import brookshaw_rhs, consistent_rhs, FlowHeat
+from sphstudy.motion.neighbour_lists import DEFAULT_SKIN, DisplacementList
+from sphstudy.sph.kernels import KERNEL_FLAGS
+from sphstudy.stepping.runge_kutta import runge_kutta
 
 L, N, U0, H_OVER_DX, KERNEL, ALPHA = 20.0, 128, 1.0, 1.25, "cubic_spline", 1e-3
 T_FLOW, DT = 5.0, 0.1
@@ -45,7 +49,7 @@ def timed(fns, repeats):
 
 def flow(n, laplacian="brookshaw", skin=None):
     dx = L / n
-    return mv.FlowHeat(laplacian, KERNEL, H_OVER_DX * dx, dx * dx, ALPHA, L, U0, n * n, skin)
+    return FlowHeat(laplacian, KERNEL, H_OVER_DX * dx, dx * dx, ALPHA, L, U0, n * n, skin)
 
 
 def start(n):
@@ -72,21 +76,21 @@ def measure(n, repeats):
     heat = flow(n)
     state = runge_kutta("rk4", heat, start(n), 0.0, DT, [int(round(T_FLOW / DT))]).states[-1]
     T, x, y = heat.split(state)
-    x, y = (mv.wrap_into(v, L, np.empty(v.size)) for v in (x, y))
-    listed = mv.DisplacementList(heat.reach, None, L, L)
+    x, y = (wrap_into(v, L, np.empty(v.size)) for v in (x, y))
+    listed = DisplacementList(heat.reach, None, L, L)
     pi, pj = listed.pairs(x, y)
     everyone, out = np.arange(x.size), np.empty(x.size)
-    arguments = (mv.KERNEL_FLAGS[KERNEL], h, dx * dx, ALPHA, L, everyone, out, L)
-    singular = mv.consistent_rhs(x, y, T, pi, pj, *arguments)
-    measures = mv.disorder(x, y, L, KERNEL, h, dx * dx)
+    arguments = (KERNEL_FLAGS[KERNEL], h, dx * dx, ALPHA, L, everyone, out, L)
+    singular = consistent_rhs(x, y, T, pi, pj, *arguments)
+    measures = disorder(x, y, L, KERNEL, h, dx * dx)
     print(f"L = {L:g} cm, n = {n} ({x.size} particles), U0 = {U0:g} cm/s, {KERNEL}, h/dx = {H_OVER_DX}, "
-          f"skin {mv.DEFAULT_SKIN} reach unless said; positions after {T_FLOW:g} s of flow (RK4, dt = "
+          f"skin {DEFAULT_SKIN} reach unless said; positions after {T_FLOW:g} s of flow (RK4, dt = "
           f"{DT:g} s): spacing ratio {measures.spacing_ratio:.2f}, Brookshaw error on |r|^2 "
           f"{100 * measures.brookshaw_error:.1f} %, {singular} singular moment matrices; {pi.size} listed "
           f"pairs ({pi.size / x.size:.1f} a particle); medians of {repeats}\n")
     whole, rates = flow(n), np.empty(state.size)
-    times = timed({"RHS Brookshaw": lambda: mv.brookshaw_rhs(x, y, T, pi, pj, *arguments),
-                   "RHS consistent": lambda: mv.consistent_rhs(x, y, T, pi, pj, *arguments),
+    times = timed({"RHS Brookshaw": lambda: brookshaw_rhs(x, y, T, pi, pj, *arguments),
+                   "RHS consistent": lambda: consistent_rhs(x, y, T, pi, pj, *arguments),
                    "rebuild": lambda: listed.rebuild(x, y),
                    "FlowHeat call, Brookshaw": lambda: whole(0.0, state, rates)}, repeats)
     targets = {"RHS Brookshaw": "<= 0.2 us / particle", "rebuild": "<= 2 RHS"}

@@ -4,9 +4,9 @@ and the time-step limits against measured spectra."""
 import numpy as np
 import pytest
 
-from sphstudy.motion.advection import (CFL, MUSCL, SCHEMES, SSP_RK3_INTERVAL, WENO5,
-                                advection_diffusion_rhs, advective_limit, comoving_rhs,
-                                diffusive_limit)
+from sphstudy.motion.advection import advection_diffusion_rhs, comoving_rhs
+from sphstudy.motion.grid_schemes import (CFL, MUSCL, SCHEMES, SSP_RK3_INTERVAL, WENO5, advective_limit,
+                                          diffusive_limit)
 from rk3_limits import ssp_rk3_cfl_limit, upwind5_symbol
 
 

@@ -5,10 +5,10 @@ of MUSCL-MC and the 2-D time-step limits against measured spectra."""
 import numpy as np
 import pytest
 
-from sphstudy.motion.advection import (CFL, MUSCL, SSP_RK3_INTERVAL, WENO5, advection_diffusion_rhs,
-                                advective_limit, diffusive_limit, faces_from_stream_function,
-                                periodic_advection_diffusion_rhs, taylor_green_faces)
-from sphstudy.stepping.integrators import runge_kutta
+from sphstudy.motion.advection import (advection_diffusion_rhs, faces_from_stream_function,
+                                       periodic_advection_diffusion_rhs, taylor_green_faces)
+from sphstudy.motion.grid_schemes import CFL, MUSCL, SSP_RK3_INTERVAL, WENO5, advective_limit, diffusive_limit
+from sphstudy.stepping.runge_kutta import runge_kutta
 from rk3_limits import ssp_rk3_cfl_limit, upwind5_symbol
 
 # The cellular scene's defaults (cm, cm/s, cm^2/s).

@@ -98,9 +98,9 @@ def test_second_process_loads_numba_cache():
     """A fresh process runs a case without compiling any hot loop (all from the on-disk cache)."""
     script = (
         "import json, sphstudy\n"
-        "from sphstudy.stepping import integrators\nfrom sphstudy.sph import neighbours\n"
+        "from sphstudy.stepping import loops\nfrom sphstudy.sph import neighbours\n"
         "sphstudy.run_case(sphstudy.Case(n=11, t_end=1.0))\n"
-        "funcs = [integrators._euler, neighbours.bin_points, neighbours._search]\n"
+        "funcs = [loops.euler, neighbours.bin_points, neighbours._search]\n"
         "print(json.dumps([[sum(f.stats.cache_hits.values()), sum(f.stats.cache_misses.values())]"
         " for f in funcs]))\n"
     )

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from sphstudy import Case, CaseError, read_case, solve, write_case
-from sphstudy.stepping import integrators
+from sphstudy.stepping import integrators, loops
 from sphstudy.cli import CANNOT_WRITE
 from sphstudy.stepping.integrators import integrate
 from sphstudy.files.netcdf import CHECKSUM, TEMP_MARK, CorruptFile, fields_digest, leftovers, verify
@@ -79,7 +79,7 @@ def test_chunks_give_the_single_loop_bit_for_bit(name, dt, monkeypatch):
 
     def run(steps_per_chunk):
         products = integrators.INTEGRATORS[name].rhs_per_step
-        monkeypatch.setattr(integrators, "CHUNK_WORK", steps_per_chunk * u0.size * products)
+        monkeypatch.setattr(loops, "CHUNK_WORK", steps_per_chunk * u0.size * products)
         seen = []
         result = integrate(name, op, u0, dt, out_steps, (0.0, 100.0), 1e-7, seen.append)
         return result, seen
@@ -182,7 +182,8 @@ def test_no_progress_line_in_logs_or_when_quiet(monkeypatch):
 WRITER = """
 import sys
 import numpy as np
-from sphstudy.files.netcdf import CaseData, Terminated, catch_termination, write_case
+from sphstudy.common.signals import Terminated, catch_termination
+from sphstudy.files.netcdf import CaseData, write_case
 catch_termination()
 values = np.arange(4_000_000, dtype=float)  # 32 MB, written as 8 variables
 data = CaseData({f"v{i}": ("i", values, {}) for i in range(8)}, {"i": ("i", values, {})}, {})

@@ -15,14 +15,16 @@ import sphstudy
 from sphstudy import Case
 from sphstudy.running import batch
 from sphstudy.sph import spmv
-from sphstudy.stepping.integrators import (INTEGRATORS, Amplification, Integrator, Tableau, _euler,
-                                  _euler_start, implicit_integrators, integrate, runge_kutta)
+from sphstudy.stepping.amplification import Amplification, Tableau
+from sphstudy.stepping.integrators import INTEGRATORS, Integrator, implicit_integrators, integrate
+from sphstudy.stepping.runge_kutta import runge_kutta
 from sphstudy.common.jit_cache import JITTED_MODULES
 from sphstudy.methods.operators import Operator
 from sphstudy.running.solver import build
 
 EXPLICIT = [name for name, record in INTEGRATORS.items() if not record.implicit]
 RUNGE_KUTTA = [name for name, record in INTEGRATORS.items() if record.tableau is not None]
+EULER_LOOP = INTEGRATORS["euler"].compiled
 
 
 @pytest.fixture(scope="module")
@@ -117,21 +119,21 @@ def test_implicit_integrators_have_no_stability_limit():
 
 def test_a_record_refuses_what_it_cannot_be():
     with pytest.raises(ValueError, match="tableau or an amplification"):
-        Integrator("heun", order=2, rhs_per_step=2, loop=_euler, start=_euler_start)
+        Integrator("heun", order=2, rhs_per_step=2, compiled=EULER_LOOP)
     with pytest.raises(ValueError, match="theta"):
         Integrator("trapezoid", order=2, rhs_per_step=3, theta=0.3)
     with pytest.raises(ValueError, match="do not give both"):
         Integrator("euler2", order=1, rhs_per_step=1, tableau=Tableau(((),), (1,)),
-                   amplification=Amplification.of((1, 1)), loop=_euler, start=_euler_start)
+                   amplification=Amplification.of((1, 1)), compiled=EULER_LOOP)
     with pytest.raises(ValueError, match="stages"):
         Integrator("euler3", order=1, rhs_per_step=2, tableau=Tableau(((),), (1,)),
-                   loop=_euler, start=_euler_start)
+                   compiled=EULER_LOOP)
     with pytest.raises(ValueError, match="sum to 1"):
         Tableau(((), (1,)), ("1/2", "1/3"))
     # R(z) = 1 - z grows from the start on the negative real axis: no stability interval.
     with pytest.raises(ValueError, match="stability interval"):
         Integrator("backwards", order=1, rhs_per_step=1, amplification=Amplification.of((1, -1)),
-                   loop=_euler, start=_euler_start)
+                   compiled=EULER_LOOP)
 
 
 def test_cost_model_counts_right_hand_sides_per_step():

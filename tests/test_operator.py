@@ -124,7 +124,7 @@ def test_lanczos_extremes_match_dense_eigenvalues(h_over_dx):
 def test_a_method_refuses_the_parameters_it_does_not_declare(name, value):
     """FD lists no kernel parameters: a value other than its fixed one (or the default) is refused."""
     from sphstudy import Case, CaseError
-    from sphstudy.methods.operators import METHODS
+    from sphstudy.methods.spatial import METHODS
 
     assert name in METHODS["sph"].uses and name not in METHODS["fd"].uses
     Case(method="sph", **{name: value})
@@ -138,7 +138,8 @@ def test_each_method_record_builds_its_operator_and_estimates_its_neighbours(met
     """A record's ``build`` gives the interior operator; its neighbour estimate (the memory
     estimate's) is the mean interior neighbour count within 10 % (fewer next to walls without ghosts)."""
     from sphstudy import Case
-    from sphstudy.methods.operators import METHODS, Operator
+    from sphstudy.methods.operators import Operator
+    from sphstudy.methods.spatial import METHODS
 
     case = Case(method=method, n=21, **settings)
     lat, op, ghosts = METHODS[method].build(case)

@@ -130,11 +130,11 @@ def test_cached_callers_of_the_threaded_product_load_in_a_fresh_process(tmp_path
                     "u = np.ones(op.A.shape[0])\n"
                     "spmv.apply(op.parts, op.b, u, np.empty_like(u))\n")
     stepping = ("import numpy as np, sphstudy\n"
-                "from sphstudy.stepping import integrators\n"
+                "from sphstudy.stepping import integrators, loops\n"
                 "from sphstudy.running.solver import build\n"
                 "op = build(sphstudy.Case(n=11))[2]\n"
                 "integrators.integrate('euler', op, np.ones(op.A.shape[0]), 1e-4, [3])\n"
-                "print(sum(integrators._euler.stats.cache_hits.values()))\n")
+                "print(sum(loops.euler.stats.cache_hits.values()))\n")
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
     hits = []
     for script in (product_only, stepping, stepping):

@@ -12,12 +12,12 @@ import os
 
 import numpy as np
 
-from ..motion import advection
+from ..motion import grid_schemes
 from ..common.workers import physical_memory
 from ..common.parameters import CaseError, setting
 from ..stepping.integrators import INTEGRATORS
 from ..methods import spectral
-from ..methods.operators import METHODS
+from ..methods.spatial import METHODS
 from ..scenes import SCENES
 from ..stepping.timestep import MAX_STRAIN_PER_STEP
 
@@ -32,7 +32,7 @@ BYTES_PER_PAIR = 2 * 8 + 5 * 8
 BYTES_PER_FIELD_VALUE = 3 * 8
 # The five-point operator's spectral radius is 8 alpha / dx^2; it stands for SPH's in the step
 # count estimate of a dt rule (the exact limit is only known once the operator is built). The grid
-# schemes of a moving scene have their limits in closed form (``advection``), which are used.
+# schemes of a moving scene have their limits in closed form (``grid_schemes``), which are used.
 SPECTRAL_RADIUS_DX2_OVER_ALPHA = 8.0
 # Seconds of one case in one warm process; coarse, only for grouping and cluster resources.
 _FIXED_SECONDS = 0.02  # per case: file write, series set-up
@@ -40,7 +40,7 @@ _PER_PARTICLE_SECONDS = 2e-5  # build, eigenvalues, exact series, errors
 _PER_UPDATE_SECONDS = 2.5e-10  # one particle-neighbour product term of one right-hand side
 _ACCURATE_SEARCH_PER_PARTICLE = 3e-4  # dt = 'accurate': expm_multiply's reference and candidates
 # Lagrangian SPH on a moving scene is stepped by a Python loop over stages
-# (``integrators.runge_kutta``), each recomputing the weights where the particles are: per stage,
+# (``runge_kutta``), each recomputing the weights where the particles are: per stage,
 # the loop's fixed cost, and per particle-neighbour term, by how the pairs are found (the
 # channel's rigid rows; a neighbour list where the flow disorders the particles), each many times
 # a fixed operator's product term. Coarse, from solve_seconds / n_steps of Couette cases at
@@ -89,7 +89,7 @@ def rule_step(case):
 
     The stability limit is the method's own where it is known before anything is built: on the
     grid of a moving scene whose rows move rigidly (``moving_solver.Grid``), the central
-    diffusion's at the strain of t_end on the co-moving grid (``advection.diffusive_limit``: radius
+    diffusion's at the strain of t_end on the co-moving grid (``grid_schemes.diffusive_limit``: radius
     alpha (8 + 4 s^2 + 2 s) / dx^2), the Eulerian grid's also its advective CFL limit; on the grid
     and the modes of a box whose flow disorders particles (``moving_solver.BoxGrid``,
     ``BoxSpectral``), their advective limits at the flow's largest speed (the grid's with its
@@ -108,17 +108,19 @@ def rule_step(case):
         step = fraction * limit if math.isfinite(limit) else case.output_step_unit
     elif box:
         speed = scene.speed(case)
-        step = fraction * min(advection.diffusive_limit(case.alpha, case.dx, 0.0, integrator.interval),
-                              advection.advective_limit(speed, case.dx, advection.ADVECTION[case.advection],
-                                                        speed))
+        step = fraction * min(grid_schemes.diffusive_limit(case.alpha, case.dx, 0.0, integrator.interval),
+                              grid_schemes.advective_limit(speed, case.dx,
+                                                           grid_schemes.ADVECTION[case.advection], speed))
     elif not grid:
         step = fraction * integrator.interval / (SPECTRAL_RADIUS_DX2_OVER_ALPHA * case.alpha / case.dx**2)
     elif comoving:
-        step = fraction * advection.diffusive_limit(case.alpha, case.dx, rate * case.t_end, integrator.interval)
+        step = fraction * grid_schemes.diffusive_limit(case.alpha, case.dx, rate * case.t_end,
+                                                       integrator.interval)
     else:
         u_max = float(np.abs(scene.velocity(case, np.array([0.0, scene.extent(case)[1]]))).max())
-        step = fraction * min(advection.diffusive_limit(case.alpha, case.dx, 0.0, integrator.interval),
-                              advection.advective_limit(u_max, case.dx, advection.ADVECTION[case.advection]))
+        step = fraction * min(grid_schemes.diffusive_limit(case.alpha, case.dx, 0.0, integrator.interval),
+                              grid_schemes.advective_limit(u_max, case.dx,
+                                                           grid_schemes.ADVECTION[case.advection]))
     if rate > 0 and not eulerian:  # the operator follows the moving layout (timestep)
         step = min(step, MAX_STRAIN_PER_STEP / rate)
     return step

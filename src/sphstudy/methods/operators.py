@@ -2,10 +2,9 @@
 
 For the interior particles, dT/dt = f(T) = A @ T_interior + b (docs/method.md, "The Laplacian"), where the edge
 particles (held at the wall temperature) and the ghosts (linear in the real temperatures) are
-folded into A and b. Units: A in s^-1, b in degree_Celsius s^-1. ``METHODS`` holds one ``Method``
-record per spatial method (SPH, and the finite-difference reference) with the function that builds it.
+folded into A and b. Units: A in s^-1, b in degree_Celsius s^-1. ``sph_method`` and ``fd_method``
+build a case's operator (the records of ``spatial.METHODS`` call them).
 """
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -124,34 +123,3 @@ def fd_method(case):
     scene = SCENES[case.scene]
     lat, ghosts, pairs = scene.fd(case)
     return lat, restrict(lat, *fold(lat, ghosts, *pairs), scene.held_temperature(case)), ghosts
-
-
-@dataclass(frozen=True)
-class Method:
-    """A spatial method: its ``build`` (case -> (lattice, operator, ghosts)), the method-specific
-    Case parameters it ``uses``, the values it fixes for the others (``fixes``; the rest keep their
-    defaults), those its file names always show after n and its name (``head``), and the neighbours
-    of an interior particle (a function of the case, for the memory estimate)."""
-
-    name: str
-    build: object
-    uses: tuple
-    neighbours: object
-    fixes: dict = field(default_factory=dict)
-    head: tuple = ()
-
-
-METHODS = {record.name: record for record in (
-    # SPH's neighbours: the lattice sites within the kernel's support, pi s^2 / dx^2, at the
-    # largest h (with h_wall_ratio != 1 the smoothing length varies: smoothing.py).
-    Method("sph", build=sph_method,
-           uses=("h_over_dx", "h_wall_ratio", "ghost", "kernel", "laplacian", "jitter"),
-           neighbours=lambda case: math.pi * (KERNELS[case.kernel].support(case.h_range[1])
-                                              / case.dx) ** 2,
-           head=("h_over_dx", "ghost")),
-    # The five-point finite-difference reference: no kernel, so no h and no ghost particles.
-    Method("fd", build=fd_method, uses=(), neighbours=lambda case: 4.0, fixes={"ghost": False}),
-    # Fourier pseudo-spectral on a periodic box (the scenes that list it in ``Scene.methods``):
-    # no fixed operator to build; the moving solver steps it (moving_solver.Spectral).
-    Method("spectral", build=None, uses=(), neighbours=lambda case: 4.0, fixes={"ghost": False}),
-)}
