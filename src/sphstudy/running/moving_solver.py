@@ -18,29 +18,31 @@ The fields are stored on the lattice of the plates, (time, y, x): a particle is 
 nearest its position (a row moves rigidly, so no two particles of a row share one), and
 ``x_position`` says where it was; errors are taken at the particles' own positions.
 
-Both kinds of problem (``Lagrangian``, ``Grid``) give the stepping what it needs: the unknowns'
-start ``u0``, the right-hand side ``f(t, u, out)``, where the unknowns are at time t
-(``positions``), their lattice ``row``, whether the scheme keeps the maximum principle exactly
-(``monotone``), the stability ``limits``, the ``accuracy`` bounds of dt and attributes.
+Every problem here (``Lagrangian``, ``Grid``, ``FlowParticles``, ``BoxGrid``, ``BoxSpectral``) is a
+problem of the one case driver (``driver.drive``, which writes the checks, records and timings) and
+gives the Runge-Kutta stepping (``Stepped``) what it needs: the unknowns' start ``u0``, the
+right-hand side ``f(t, u, out)``, where the unknowns are at time t (``positions``), their lattice
+``row``, whether the scheme keeps the maximum principle exactly (``monotone``), the stability
+``limits``, the ``accuracy`` bounds of dt and its ``counts`` (particles, neighbours).
 """
-import copy
 import functools
 import math
-import time
 
 import numpy as np
 import scipy.linalg
 
-from ..motion import advection, moving, remedies
+from ..motion import advection, disorder, flows, grid_schemes, heat, neighbour_lists, remedies
 from ..stepping import nonsymmetric
 from . import reference
 from ..methods import spectral, stability
-from ..stepping.integrators import INTEGRATORS, Integration, runge_kutta
+from ..stepping.integrators import INTEGRATORS
+from ..stepping.loops import Integration
+from ..stepping.runge_kutta import runge_kutta
 from ..files.netcdf import CaseData
 from ..common.jit_cache import stored
 from ..sph.kernels import KERNELS
 from ..methods.operators import fold, restrict
-from .outcome import RunFailure, case_attributes, failure_record, provenance
+from .driver import Refusal, drive, with_dt
 from ..sph.particles import Lattice, no_ghosts
 from ..sph.laplacians import LAPLACIANS
 from ..scenes import SCENES
@@ -54,10 +56,6 @@ STABILITY_STRAINS = np.linspace(0.0, 0.5, 6)
 # 1 %), and its every eigenvalue comes from a dense solver.
 PATCH_ROWS = 21
 PATCH_COLUMNS = 24
-# Band tolerances as for the fixed scenes (solver): tight for the monotone schemes (Brookshaw's
-# positive pair weights, MUSCL's limiter), loose for those that may overshoot legally.
-BAND_TOLERANCE = 1e-9
-LOOSE_BAND_TOLERANCE = 10.0
 # dt = accurate (``_accurate``): a step's time error at most this fraction of the space error, found
 # within this many halvings of the largest stable step.
 TIME_ERROR_FRACTION = 0.01
@@ -65,84 +63,10 @@ MAX_HALVINGS = 12
 
 
 def solve(case, progress):
-    """The content (``io.CaseData``) of a moving case; see the module doc. Raises RunFailure when
-    dt exceeds its limit (status "refused") or the run leaves the band (status "unstable")."""
-    case_start = time.perf_counter()
-    scene = SCENES[case.scene]
-    start = time.perf_counter()
-    problem = _problem(case, scene)
-    build_seconds = time.perf_counter() - start
-    limits = problem.limits
-    attrs = {
-        "title": f"sphstudy case {case.name()}",
-        "Conventions": "CF-1.11",
-        **case_attributes(case),
-        "dx": case.dx,
-        "h": case.h if case.method == "sph" else np.nan,
-        "peclet": scene.peclet(case),
-        **problem.attrs,
-        **dict(zip(("band_low", "band_high"), scene.band(case))),
-        **limits,
-        **problem.accuracy,
-        "build_seconds": build_seconds,
-        **provenance(),
-    }
-    band = attrs["band_low"], attrs["band_high"]
-    problem.warm_up()  # compiled, or loaded: not timed
-    # dt_fraction is a margin below the stability limit; the strain per step a bound of its own.
-    bound = min(problem.accuracy.values(), default=math.inf) / case.dt_fraction
-    stepped = (_stepped(case, min(limits["dt_limit"], bound)) if case.dt_rule == "auto" else
-               _stepped(case, limits["dt_limit"]) if case.dt_rule == "accurate" else case)
-    if stepped.dt > limits["dt_limit"] * (1.0 + 1e-12) and not case.allow_unstable:
-        attrs["dt_used"], attrs["n_steps"] = stepped.dt, int(stepped.out_steps[-1])
-        reason = (f"refused: dt = {stepped.dt:g} s exceeds this moving case's limit "
-                  f"{limits['dt_limit']:.6g} s (the {limits['dt_limit_from'].replace('_', ' ')} limit); use dt <= "
-                  f"{limits['dt_limit']:.4g} s or dt = auto")
-        raise RunFailure(reason, failure_record(attrs, "refused", reason))
-    # A scheme that may overshoot legally is stopped only far outside the band, and only within its
-    # limit: above it (allow_unstable) the tight tolerance holds, as on the fixed scenes (solver).
-    loose = not problem.monotone and stepped.dt <= limits["dt_limit"] * (1.0 + 1e-12)
-    fraction = LOOSE_BAND_TOLERANCE if loose else BAND_TOLERANCE
-    tolerance = abs(fraction * band[1] - fraction * band[0])
-    progress.start(stepped.dt, int(stepped.out_steps[-1]))
-    start = time.perf_counter()
-    try:
-        if case.dt_rule == "accurate":
-            stepped, result, search = _accurate(case, scene, problem, stepped, band, tolerance, progress)
-            attrs.update(search)
-        else:
-            result = problem.integrate(case.integrator, stepped.dt, stepped.out_steps, band, tolerance,
-                                       progress)
-    except (moving.SingularMoments, Breakdown) as singular:
-        attrs["solve_seconds"] = time.perf_counter() - start
-        reason = f"unstable: {singular}, on the particles the flow disordered; no result"
-        t = singular.t
-        step = int(math.ceil(t / stepped.dt)) if math.isfinite(t) else 0
-        raise RunFailure(reason, failure_record(attrs, "unstable", reason, step, t)) from None
-    finally:
-        progress.finish()
-    attrs["solve_seconds"] = time.perf_counter() - start
-    attrs["dt_used"] = stepped.dt
-    attrs["n_steps"] = int(stepped.out_steps[-1])
-    attrs["max_overshoot"] = result.overshoot
-    if result.failed_step:
-        t = result.failed_step * stepped.dt
-        reason = (f"unstable: {case.integrator} with dt = {stepped.dt:g} s left the band "
-                  f"[{band[0]:g}, {band[1]:g}] degC by {result.overshoot:.3g} degC at step "
-                  f"{result.failed_step} (t = {t:g} s); limit {limits['dt_limit']:.6g} s")
-        raise RunFailure(reason, failure_record(attrs, "unstable", reason, result.failed_step, t))
-    with np.errstate(all="ignore"):  # an overflow is reported as a non-finite value, below
-        data = _result(case, scene, problem, result.states, {"status": "completed", **attrs})
-    infinite = [name for name in ("T", "T_exact", "error", "centre_error", "max_abs_error", "rms_error")
-                if not np.isfinite(data.data_vars[name][1][~np.isnan(data.data_vars["T_exact"][1])]
-                                   if data.data_vars[name][1].ndim == 3 else data.data_vars[name][1]).all()]
-    if infinite:
-        reason = (f"unstable: {', '.join(infinite)} not finite (the float range overflows with a band of "
-                  f"[{band[0]:g}, {band[1]:g}] degC); a non-finite result is no result")
-        raise RunFailure(reason, failure_record(attrs, "unstable", reason))
-    data.data_vars.update(problem.diagnostics(case, result.states))
-    data.attrs["case_seconds"] = time.perf_counter() - case_start
-    return data
+    """The content (``io.CaseData``) of a moving case: its problem (``problem_kind``) run by the
+    case driver (``driver.drive``). Raises RunFailure when dt exceeds its limit (status "refused")
+    or the run leaves the band (status "unstable")."""
+    return drive(case, problem_kind(case, SCENES[case.scene]), progress)
 
 
 def _accurate(case, scene, problem, stepped, band, tolerance, progress):
@@ -166,7 +90,7 @@ def _accurate(case, scene, problem, stepped, band, tolerance, progress):
     coarse, runs = run(stepped), 1
     time_error = space_error = np.full(len(case.times), np.nan)
     for _ in range(MAX_HALVINGS):
-        finer = _with_dt(stepped, stepped.dt / 2.0)
+        finer = with_dt(stepped, stepped.dt / 2.0)
         fine = run(finer)
         runs += 1
         if not coarse.failed_step and not fine.failed_step:
@@ -178,32 +102,11 @@ def _accurate(case, scene, problem, stepped, band, tolerance, progress):
                 break
         stepped, coarse = finer, fine
     else:
-        raise RunFailure(*_no_accurate_step(case, stepped, time_error, space_error))
+        raise Refusal(f"refused: dt = 'accurate' found no step down to {stepped.dt:g} s whose time error "
+                      f"(step doubling) stays below {TIME_ERROR_FRACTION:g} of the space error (last: "
+                      f"{np.nanmax(time_error):.3g} against {np.nanmin(space_error):.3g} of Ti - Tb); give dt")
     return stepped, coarse, {"dt_accurate_runs": runs, "dt_accurate_time_error": time_error * 100.0,
                              "dt_accurate_space_error": space_error * 100.0}
-
-
-def _no_accurate_step(case, stepped, time_error, space_error):
-    """(reason, record) of dt = accurate finding no step within MAX_HALVINGS halvings."""
-    reason = (f"refused: dt = 'accurate' found no step down to {stepped.dt:g} s whose time error "
-              f"(step doubling) stays below {TIME_ERROR_FRACTION:g} of the space error "
-              f"(last: {np.nanmax(time_error):.3g} against {np.nanmin(space_error):.3g} of Ti - Tb); give dt")
-    return reason, failure_record({"title": f"sphstudy case {case.name()}", **case_attributes(case),
-                                   **provenance()}, "refused", reason)
-
-
-def _stepped(case, limit):
-    """``case`` with dt = the largest step <= dt_fraction of ``limit`` (s) that divides the output
-    times (``timestep.dt_from_limit``); where nothing limits it (the spectral method's integrating
-    factor without flow), the output times' largest common step."""
-    return dt_from_limit(case, limit) if math.isfinite(limit) else _with_dt(case, case.output_step_unit)
-
-
-def _with_dt(case, dt):
-    """``case`` with the resolved step dt (s), as ``timestep.dt_from_limit`` gives one."""
-    resolved = copy.copy(case)
-    object.__setattr__(resolved, "dt", dt)
-    return resolved
 
 
 def _dt_limits(limits):
@@ -222,17 +125,51 @@ class Breakdown(ArithmeticError):
 
 
 class Stepped:
-    """What the problems stepped by ``integrators.runge_kutta`` share: ``f(t, u, out)`` from
-    ``u0``, the band check on the first ``checked`` unknowns (None: all), an ``after_step`` tool
-    (None: none), the temperatures and positions of the unknowns in a state, no diagnostics."""
+    """What the problems stepped by ``integrators.runge_kutta`` share, as problems of
+    ``driver.drive``: ``f(t, u, out)`` from ``u0``, the band check on the first ``checked``
+    unknowns (None: all), an ``after_step`` tool (None: none), dt = accurate by step doubling
+    (``_accurate``), the temperatures and positions of the unknowns in a state, no diagnostics."""
 
     checked = None
     after_step = None
+    implicit = ()  # every stage at its own time: Runge-Kutta schemes only
+    breakdowns = (heat.SingularMoments, Breakdown)
 
-    def warm_up(self):
+    @staticmethod
+    def load():
+        """Nothing to load before the build: the right-hand sides load with their first call."""
+
+    @property
+    def attrs(self):
+        """The attributes of the problem: h (none on a grid), the Peclet number, the counts."""
+        return {"h": self.case.h if self.case.method == "sph" else np.nan,
+                "peclet": self.scene.peclet(self.case), **self.counts}
+
+    def accurate(self, case):
+        """dt = accurate starts from the largest stable step; ``step`` halves it (``_accurate``)."""
+        limit = self.limits["dt_limit"]
+        return (dt_from_limit(case, limit) if math.isfinite(limit) else self.dt_without_limit(case)), {}
+
+    def dt_without_limit(self, case):
+        """Where nothing limits dt (the spectral method's integrating factor without flow): the
+        output times' largest common step."""
+        return with_dt(case, case.output_step_unit)
+
+    def warm_up(self, stepped):
         """One step of the stepping: its loops compiled, or loaded from the cache, before it is
         timed (a cold cache's compilation is no stepping)."""
         runge_kutta("euler", self.f, self.u0, 0.0, 0.0, [1], checked=self.checked)
+
+    def step(self, stepped, band, tolerance, progress):
+        """The run of ``stepped`` (for dt = accurate, the search's: ``_accurate``)."""
+        if self.case.dt_rule == "accurate":
+            return _accurate(self.case, self.scene, self, stepped, band, tolerance, progress)
+        return stepped, self.integrate(self.case.integrator, stepped.dt, stepped.out_steps, band, tolerance,
+                                       progress), {}
+
+    def record(self, case, states, attrs):
+        """The file content of a completed run (``_result``)."""
+        return _result(case, self.scene, self, states, attrs)
 
     def integrate(self, integrator, dt, out_steps, band, tolerance, progress):
         """The run to the steps ``out_steps`` of dt (``integrators.Integration``)."""
@@ -254,17 +191,17 @@ class Stepped:
 
 
 class Lagrangian(Stepped):
-    """Lagrangian SPH: the scene's particles move with the flow; f is ``moving.ShearedRowsHeat``."""
+    """Lagrangian SPH on particles whose positions are known in closed form (the scene's
+    ``particles``), their neighbour search chosen by the scene's ``motion`` (``particle_heat``)."""
 
     def __init__(self, case, scene):
+        self.case, self.scene = case, scene
         support = KERNELS[case.kernel].support(case.h)
         self.particles = scene.particles(case, support if case.ghost else 0.0)
         p = self.particles
         held = np.full(p.motion.x0.size, float(scene.held_temperature(case)))
-        # The channel's rows move rigidly: the weights once per row (tested equal to the Verlet
-        # list's right-hand side, moving.MovingHeat, which moving particles off such rows need).
-        self.heat = moving.ShearedRowsHeat(p.motion, p.nx, p.evolving, held, case.laplacian,
-                                           case.kernel, case.h, p.volume, case.alpha)
+        motion = scene.motion(case)
+        self.heat = particle_heat(motion, p, held, case)
         x, y = p.motion.positions(0.0)
         self.u0 = scene.initial(case, x[p.evolving], y[p.evolving])
         self.f = self.heat
@@ -272,7 +209,7 @@ class Lagrangian(Stepped):
         self.dx, self.nx = case.dx, p.nx
         self.wall_rows = (0, case.n - 1)
         self.monotone = case.laplacian == "brookshaw"
-        rate = scene.shear_rate(case)
+        rate = motion.rate
         # The frozen operators' eigenvalues scale as alpha / dx^2 (their weights do): the limit of
         # a patch of unit spacing and diffusivity, once per kernel, Laplacian, h/dx, ghost, integrator
         # and whether it shears (stored on disk: jit_cache.stored).
@@ -282,9 +219,9 @@ class Lagrangian(Stepped):
         self.accuracy = {"dt_strain_per_step": MAX_STRAIN_PER_STEP / rate} if rate else {}
         needed = np.zeros(x.size, bool)
         needed[p.evolving] = True
-        within = moving.periodic_pairs(x, y, p.motion.Lx, support * (1.0 - 1e-12), needed)
+        within = neighbour_lists.periodic_pairs(x, y, p.motion.Lx, support * (1.0 - 1e-12), needed)
         counts = np.bincount(np.concatenate(within), minlength=x.size)[p.evolving]
-        self.attrs = {"n_particles": p.motion.x0.size, "n_interior": p.evolving.size,
+        self.counts = {"n_particles": p.motion.x0.size, "n_interior": p.evolving.size,
                       "n_ghosts": p.motion.x0.size - p.evolving.size - 2 * p.nx,
                       "neighbours_min": int(counts.min()), "neighbours_max": int(counts.max()),
                       "neighbours_mean": float(counts.mean()),
@@ -295,6 +232,33 @@ class Lagrangian(Stepped):
         return x[self.particles.evolving], y[self.particles.evolving]
 
 
+def particle_heat(motion, p, held, case):
+    """The right-hand side f(t, u, out) of particles ``p`` moving by a closed-form ``motion`` (a
+    scene's ``Motion``): rows that move rigidly take one stencil per row (``heat.ShearedRowsHeat``,
+    no neighbour list); any other motion the pairs of a list rebuilt when the particles have moved
+    far enough (``heat.MovingHeat`` over a ``neighbour_lists.DisplacementList``), which needs no
+    bound from the flow. ``held``: the temperature of every particle (the held ones' are used)."""
+    if motion.rigid_rows:
+        return heat.ShearedRowsHeat(p.motion, p.nx, p.evolving, held, case.laplacian, case.kernel, case.h,
+                                    p.volume, case.alpha)
+    needed = np.zeros(p.motion.x0.size, bool)
+    needed[p.evolving] = True
+    pairs = neighbour_lists.DisplacementList(KERNELS[case.kernel].support(case.h), None, *motion.period, needed)
+    return heat.MovingHeat(p.motion, p.evolving, held, case.laplacian, case.kernel, case.h, p.volume, case.alpha,
+                           verlet=_AtTime(p.motion, pairs))
+
+
+class _AtTime:
+    """A displacement list asked by time, as ``heat.MovingHeat`` asks: the pairs at the closed-form
+    positions of time t."""
+
+    def __init__(self, motion, pairs):
+        self.motion, self.pairs_at = motion, pairs
+
+    def pairs(self, t):
+        return self.pairs_at.pairs(*self.motion.positions(t))
+
+
 @functools.lru_cache(maxsize=None)
 @stored
 def frozen_limit(scene, kernel, laplacian, h_over_dx, ghost, integrator, sheared):
@@ -303,7 +267,7 @@ def frozen_limit(scene, kernel, laplacian, h_over_dx, ghost, integrator, sheared
     them, on a periodic patch of the channel of scene ``scene`` (its name) with dx = 1 and alpha = 1
     (so in units of dx^2 / alpha; the module doc): every eigenvalue of each, from a dense solver."""
     support = KERNELS[kernel].support(h_over_dx)
-    columns = max(PATCH_COLUMNS, math.ceil(3.0 * (1.0 + moving.DEFAULT_SKIN) * support) + 1)
+    columns = max(PATCH_COLUMNS, math.ceil(3.0 * (1.0 + neighbour_lists.DEFAULT_SKIN) * support) + 1)
     patch = SCENES[scene].patch(PATCH_ROWS, columns, support if ghost else 0.0)
     return min(explicit_limit(integrator, operator(patch, strain, laplacian, kernel, h_over_dx, 1.0))
                for strain in (STABILITY_STRAINS if sheared else [0.0]))
@@ -315,7 +279,7 @@ def operator(p, t, laplacian, kernel, h, alpha):
     x, y = p.motion.positions(t)
     needed = np.zeros(x.size, bool)
     needed[p.evolving] = True
-    pi, pj = moving.periodic_pairs(x, y, p.motion.Lx, KERNELS[kernel].support(h), needed)
+    pi, pj = neighbour_lists.periodic_pairs(x, y, p.motion.Lx, KERNELS[kernel].support(h), needed)
     # Directed pairs (evolving q, any p) in the fold's form, offsets r = x_q - x_p (minimum image).
     q_of = np.full(x.size, -1)
     q_of[p.evolving] = np.arange(p.evolving.size)
@@ -364,19 +328,19 @@ class Grid(Stepped):
         self.row = np.repeat(np.arange(1, ny - 1), self.nx)
         self.column = np.tile(np.arange(self.nx), ny - 2)
         self.comoving = case.advection == "comoving"
-        self.scheme = advection.ADVECTION[case.advection]
+        self.scheme = grid_schemes.ADVECTION[case.advection]
         self.monotone = case.advection == "muscl"
         interval = INTEGRATORS[case.integrator].interval
-        self.rate, self.period = scene.shear_rate(case), scene.extent(case)[0]
+        self.rate, self.period = scene.motion(case).rate, scene.extent(case)[0]
         strain = self.rate * case.t_end if self.comoving else 0.0
-        limits = {"diffusion": advection.diffusive_limit(case.alpha, case.dx, strain, interval)}
+        limits = {"diffusion": grid_schemes.diffusive_limit(case.alpha, case.dx, strain, interval)}
         if not self.comoving:
-            limits["cfl"] = advection.advective_limit(float(np.abs(self.u).max()), case.dx, self.scheme)
+            limits["cfl"] = grid_schemes.advective_limit(float(np.abs(self.u).max()), case.dx, self.scheme)
         self.limits = _dt_limits(limits)
         # The co-moving grid's operator changes with the strain, as the moving particles' does.
         self.accuracy = ({"dt_strain_per_step": MAX_STRAIN_PER_STEP / self.rate}
                          if self.comoving and self.rate else {})
-        self.attrs = {"n_particles": ny * self.nx, "n_interior": (ny - 2) * self.nx, "n_ghosts": 0,
+        self.counts = {"n_particles": ny * self.nx, "n_interior": (ny - 2) * self.nx, "n_ghosts": 0,
                       "neighbours_min": 4, "neighbours_max": 4, "neighbours_mean": 4.0,
                       "dt_limit_monaghan_cleary": np.nan}
 
@@ -404,11 +368,12 @@ class BoxLattice(Stepped):
     wall_rows = ()
 
     def __init__(self, case, scene):
+        self.case, self.scene = case, scene
         n = case.n
         self.n, self.dx, self.L = n, case.dx, scene.box(case)
         self.row, self.column = np.divmod(np.arange(n * n), n)
         self.x0, self.y0 = self.column * self.dx, self.row * self.dx
-        self.rate = scene.shear_rate(case)
+        self.rate = scene.motion(case).rate
 
     def slots(self, x):
         return self.column
@@ -419,7 +384,7 @@ class BoxLattice(Stepped):
 
 class FlowParticles(BoxLattice):
     """Lagrangian SPH on particles the flow carries: their positions are unknowns integrated with
-    T by the same Runge-Kutta stages (``moving.FlowHeat``: every stage at its own positions, the
+    T by the same Runge-Kutta stages (``heat.FlowHeat``: every stage at its own positions, the
     pairs from a list rebuilt by the displacements), and after a step the case's remedies
     (``remedies``): a remeshing onto the lattice every ``remesh_every`` steps, a Fickian shift
     after every step. dt: the lattice operator's limit (``lattice_limit``; the particles
@@ -428,8 +393,7 @@ class FlowParticles(BoxLattice):
     def __init__(self, case, scene):
         super().__init__(case, scene)
         count = self.n * self.n
-        self.case = case
-        self.heat = moving.FlowHeat(case.laplacian, case.kernel, case.h, self.dx**2, case.alpha, self.L,
+        self.heat = heat.FlowHeat(case.laplacian, case.kernel, case.h, self.dx**2, case.alpha, self.L,
                                     scene.speed(case), count)
         self.f = self.heat
         self.u0 = np.concatenate([scene.initial(case, self.x0, self.y0), self.x0, self.y0])
@@ -442,7 +406,7 @@ class FlowParticles(BoxLattice):
         self.limits = _dt_limits({"lattice_operator": unit * self.dx**2 / case.alpha})
         self.accuracy = {"dt_strain_per_step": MAX_STRAIN_PER_STEP / self.rate} if self.rate else {}
         neighbours = math.pi * (KERNELS[case.kernel].support(case.h) / self.dx) ** 2
-        self.attrs = {"n_particles": count, "n_interior": count, "n_ghosts": 0,
+        self.counts = {"n_particles": count, "n_interior": count, "n_ghosts": 0,
                       "neighbours_min": np.nan, "neighbours_max": np.nan, "neighbours_mean": neighbours,
                       "dt_limit_monaghan_cleary": stability.monaghan_cleary_limit(case.h, case.alpha)}
 
@@ -452,15 +416,15 @@ class FlowParticles(BoxLattice):
         T, x, y = self.heat.split(state)
         if self.case.remesh_every and step % self.case.remesh_every == 0:
             try:
-                T[:] = remedies.remesh(moving.wrap_into(x, self.L, np.empty_like(x)),
-                                       moving.wrap_into(y, self.L, np.empty_like(y)), T, self.L, self.n)
+                T[:] = remedies.remesh(flows.wrap_into(x, self.L, np.empty_like(x)),
+                                       flows.wrap_into(y, self.L, np.empty_like(y)), T, self.L, self.n)
             except ValueError as failed:  # the flow map no longer invertible on the lattice
                 raise Breakdown(f"remeshing at t = {t:g} s: {failed}", t) from None
             x[:], y[:] = self.x0, self.y0
             self.remeshes += 1
         elif self.case.shifting == "fickian":
-            wx = moving.wrap_into(x, self.L, np.empty_like(x))
-            wy = moving.wrap_into(y, self.L, np.empty_like(y))
+            wx = flows.wrap_into(x, self.L, np.empty_like(x))
+            wy = flows.wrap_into(y, self.L, np.empty_like(y))
             pi, pj = self.heat.neighbours.pairs(wx, wy)
             x[:], y[:], T[:] = remedies.fickian_shift(wx, wy, T, pi, pj, self.heat.flag, self.case.h,
                                                       self.dx**2, self.L)
@@ -468,13 +432,13 @@ class FlowParticles(BoxLattice):
 
     def positions(self, t, state):
         _, x, y = self.heat.split(state)
-        return (moving.wrap_into(np.array(x), self.L, np.empty(x.size)),
-                moving.wrap_into(np.array(y), self.L, np.empty(y.size)))
+        return (flows.wrap_into(np.array(x), self.L, np.empty(x.size)),
+                flows.wrap_into(np.array(y), self.L, np.empty(y.size)))
 
     def diagnostics(self, case, states):
-        """The particles' disorder at each output time (``moving.disorder``), and the work of the
+        """The particles' disorder at each output time (``disorder.disorder``), and the work of the
         neighbour list and the remedies."""
-        measures = [moving.disorder(*self.positions(0.0, state), self.L, case.kernel, case.h, self.dx**2)
+        measures = [disorder.disorder(*self.positions(0.0, state), self.L, case.kernel, case.h, self.dx**2)
                     for state in states]
         words = {"spacing_ratio": "largest over smallest nearest-neighbour spacing",
                  "moment_condition": "largest condition number of the consistent Laplacian's "
@@ -494,8 +458,7 @@ class BoxGrid(BoxLattice):
 
     def __init__(self, case, scene):
         super().__init__(case, scene)
-        self.case = case
-        self.scheme = advection.ADVECTION[case.advection]
+        self.scheme = grid_schemes.ADVECTION[case.advection]
         self.u_face, self.v_face = advection.taylor_green_faces(self.n, self.L, scene.speed(case))
         self.u0 = scene.initial(case, self.x0, self.y0)
         self.grid = np.empty((self.n, self.n))
@@ -503,11 +466,11 @@ class BoxGrid(BoxLattice):
         self.monotone = case.advection == "muscl"
         interval = INTEGRATORS[case.integrator].interval
         self.limits = _dt_limits({
-            "diffusion": advection.diffusive_limit(case.alpha, self.dx, 0.0, interval),
-            "cfl": advection.advective_limit(float(np.abs(self.u_face).max()), self.dx, self.scheme,
-                                             float(np.abs(self.v_face).max()))})
+            "diffusion": grid_schemes.diffusive_limit(case.alpha, self.dx, 0.0, interval),
+            "cfl": grid_schemes.advective_limit(float(np.abs(self.u_face).max()), self.dx, self.scheme,
+                                                float(np.abs(self.v_face).max()))})
         self.accuracy = {}
-        self.attrs = {"n_particles": self.n**2, "n_interior": self.n**2, "n_ghosts": 0,
+        self.counts = {"n_particles": self.n**2, "n_interior": self.n**2, "n_ghosts": 0,
                       "neighbours_min": 4, "neighbours_max": 4, "neighbours_mean": 4.0,
                       "dt_limit_monaghan_cleary": np.nan}
 
@@ -525,18 +488,17 @@ class BoxSpectral(BoxLattice):
 
     def __init__(self, case, scene):
         super().__init__(case, scene)
-        self.case = case
         self.u0 = scene.initial(case, self.x0, self.y0)
         self.monotone = False
         self.arguments = scene.spectral_arguments(case)
         self.held = scene.held_temperature(case)
         self.limits = _dt_limits({"cfl": spectral.advective_limit(self.L, scene.speed(case), self.n)})
         self.accuracy = {}
-        self.attrs = {"n_particles": self.n**2, "n_interior": self.n**2, "n_ghosts": 0,
+        self.counts = {"n_particles": self.n**2, "n_interior": self.n**2, "n_ghosts": 0,
                       "neighbours_min": np.nan, "neighbours_max": np.nan, "neighbours_mean": np.nan,
                       "dt_limit_monaghan_cleary": np.nan}
 
-    def warm_up(self):
+    def warm_up(self, stepped):
         spectral.solve(*self.arguments, 8, [1.0], 1.0)
 
     def integrate(self, integrator, dt, out_steps, band, tolerance, progress):
@@ -550,12 +512,12 @@ class BoxSpectral(BoxLattice):
         return Integration(states, 0, excess if np.isfinite(states).all() else np.inf)
 
 
-def _problem(case, scene):
-    """The problem of a moving case: the channel's rigid rows or the cellular box's flow, by its
-    scene's motion, and the method."""
-    if scene.disorders:
-        return {"sph": FlowParticles, "fd": BoxGrid, "spectral": BoxSpectral}[case.method](case, scene)
-    return (Lagrangian if case.method == "sph" else Grid)(case, scene)
+def problem_kind(case, scene):
+    """The problem (its class) of a moving case, by how its scene's material moves and the method:
+    positions in closed form (the channel's rows), or carried by a velocity field (the cellular box)."""
+    if scene.motion(case).carried:
+        return {"sph": FlowParticles, "fd": BoxGrid, "spectral": BoxSpectral}[case.method]
+    return Lagrangian if case.method == "sph" else Grid
 
 
 @functools.lru_cache(maxsize=None)
@@ -619,8 +581,8 @@ def _result(case, scene, problem, states, attrs):
         largest.append(np.abs(error).max())
         rms.append(math.sqrt(float((error**2).mean())))
     dims = ("time", "y", "x")
-    # The channel's particles keep their height: y once per site.
-    y_position = ((dims, py) if scene.disorders else
+    # Rows that move rigidly keep their height: y once per site.
+    y_position = ((dims, py) if not scene.motion(case).rigid_rows else
                   (("y", "x"), np.broadcast_to((np.arange(ny) * case.dx)[:, None], (ny, nx)).copy()))
     return CaseData(
         {

@@ -1,42 +1,34 @@
-"""``solve`` and ``run_case``: one case from particles to its self-describing file content (a scene
-whose material moves is solved by ``moving_solver``; what follows is the fixed scenes').
+"""``solve`` and ``run_case``: one case from particles to its self-describing file content, and
+the fixed scenes' problem (``FixedProblem``; a scene whose material moves is one of
+``moving_solver``'s), both run by the one driver (``driver.drive``).
 
-Data flow: Case -> lattice and ghosts -> operator (built once) -> stability limits -> dt (given,
-or by its rule) -> integrator -> fields and errors. A dt above the exact stability limit is refused
+Data flow of a fixed scene: Case -> lattice and ghosts -> operator (built once) -> stability limits
+(``stability.analyse``) -> dt (given, or by its rule) -> the compiled fixed-operator loop
+(``integrators.integrate``) -> fields and errors. A dt above the exact stability limit is refused
 before stepping (unless the case allows it), and a run that leaves the maximum-principle band is
-stopped, as is one whose fields or errors are not all finite (e.g. |Ti - Tb| near the float range
-overflows: status "unstable" too, with a reason saying so); they raise ``RunFailure`` carrying a small
-failure record in place of a result.
+stopped, as is one whose fields or errors are not all finite; they raise ``RunFailure`` carrying a
+small failure record in place of a result.
 """
+import functools
 import time
 
 import numpy as np
 
 from ..cases import cost
-from . import moving_solver
-from ..sph import neighbours
+from ..common.jit_cache import recovering
+from ..common.progress import Progress
+from ..common.workers import use_threads
+from ..files.netcdf import CaseData
 from ..methods import stability
+from ..methods.spatial import METHODS
+from ..scenes import SCENES
+from ..sph import neighbours
 from ..stepping.accurate_step import accurate_dt
 from ..stepping.integrators import implicit_integrators, integrate, warm_up
-from ..files.netcdf import CaseData
-from ..common.jit_cache import recovering
-from ..methods.operators import METHODS
-from .outcome import RunFailure, case_attributes, failure_record, provenance
-from ..common.parameters import CaseError
-from ..common.progress import Progress
-from ..scenes import SCENES
 from ..stepping.timestep import dt_from_limit
-from ..common.workers import use_threads
-
-# A step leaving [min(Ti, Tb), max(Ti, Tb)] by more than this fraction of |Ti - Tb| violates the
-# maximum principle beyond round-off (stable runs leave the band by a few machine epsilons).
-BAND_TOLERANCE = 1e-9
-# A non-symmetric operator (the consistent Laplacian) keeps the maximum principle only
-# approximately: with negative weights, and near the limit even without, a stable run overshoots
-# (measured up to 1.25 |Ti - Tb| at 0.99 of its limit, none at 0.5; docs/consistent.md). At a dt
-# within its exact limit such a run is stopped only beyond this fraction of |Ti - Tb| (or when not
-# finite); above the limit (allow_unstable) the tight BAND_TOLERANCE holds, as for every symmetric one.
-NONSYMMETRIC_BAND_TOLERANCE = 10.0
+from . import moving_solver
+from .driver import Refusal, drive
+from .outcome import RunFailure, case_attributes  # noqa: F401  (the names the API and the tests import)
 
 
 def centre_indices(count):
@@ -76,111 +68,65 @@ def solve(case, progress=None):
     Raises RunFailure when dt exceeds the exact limit (status "refused") or the run becomes
     unstable or not finite (status "unstable").
     """
-    case_start = time.perf_counter()
-    progress = Progress() if progress is None else progress
-    too_large = cost.memory_refusal(case)
-    if too_large is not None:
-        reason = f"refused: {CaseError(too_large)}"
-        raise RunFailure(reason, failure_record({"title": f"sphstudy case {case.name()}",
-                                                 **case_attributes(case), **provenance()}, "refused", reason))
     scene = SCENES[case.scene]
-    if scene.moving:
-        return moving_solver.solve(case, progress)
-    lat, ghosts, op, build_seconds = build(case)
-    limits = stability.analyse(op, lat, case)
-    T0 = scene.initial(case, lat)
-    interior = lat.interior
-    # An explicit limit of 0: some eigenvalue does not have a negative real part (nonsymmetric.py).
-    growing = not limits["dt_limit"] > 0
-    stepped, dt_record = (None, {}) if growing else _apply_dt_rule(case, scene, lat, op, T0[interior], limits)
-    attrs = {
-        "title": f"sphstudy case {case.name()}",
-        "Conventions": "CF-1.11",
-        **case_attributes(case),
-        "dt_used": np.nan if stepped is None else stepped.dt,
-        **dt_record,
-        "dx": case.dx,
-        "h": case.h,
-        "n_particles": lat.x.size,
-        "n_interior": lat.interior.size,
-        "n_ghosts": ghosts.count,
-        "neighbours_min": int(op.neighbours.min()),
-        "neighbours_max": int(op.neighbours.max()),
-        "neighbours_mean": float(op.neighbours.mean()),
-        "n_steps": 0 if stepped is None else int(stepped.out_steps[-1]),
-        # The maximum principle's band (degree_Celsius): the run must stay inside it.
-        **dict(zip(("band_low", "band_high"), scene.band(case))),
-        **limits,
-        "build_seconds": build_seconds,
-        **provenance(),
-    }
-    if growing:
-        reason = (f"refused: the operator has a mode that does not decay (largest real part of its "
-                  f"eigenvalues {limits['lambda_slowest']:.3g} s^-1; the continuum's slowest "
-                  f"{limits['lambda_slowest_exact']:.3g} s^-1), so no {case.integrator} step is stable")
-        raise RunFailure(reason, failure_record(attrs, "refused", reason))
-    if stepped is None:
-        reason = (f"refused: dt = 'accurate' found no step down to the explicit Euler limit "
-                  f"{limits['dt_limit_euler']:.6g} s whose time error stays below the space error; "
-                  f"an explicit integrator is as cheap there: give dt, or use dt = auto with euler")
-        raise RunFailure(reason, failure_record(attrs, "refused", reason))
-    if stepped.dt > limits["dt_limit"] and not case.allow_unstable:
-        reason = _refusal(stepped, limits)
-        raise RunFailure(reason, failure_record(attrs, "refused", reason))
+    kind = moving_solver.problem_kind(case, scene) if scene.moving else FixedProblem
+    return drive(case, kind, Progress() if progress is None else progress)
 
-    band = attrs["band_low"], attrs["band_high"]
-    # Scaled before the difference, which overflows for a band wider than the float range.
-    loose = stepped.dt <= limits["dt_limit"] and not op.symmetric
-    fraction = NONSYMMETRIC_BAND_TOLERANCE if loose else BAND_TOLERANCE
-    tolerance = abs(fraction * band[1] - fraction * band[0])
-    warm_up(case.integrator, op, T0[interior], stepped.dt)
-    progress.start(stepped.dt, int(stepped.out_steps[-1]))
-    start = time.perf_counter()
-    try:
-        result = integrate(case.integrator, op, T0[interior], stepped.dt, stepped.out_steps, band,
+
+class FixedProblem:
+    """A fixed scene's case for ``driver.drive``: its operator built once (the build timed), its
+    limits from the operator's spectrum (``stability.analyse``), dt = accurate from the operator
+    (``accurate_step``), the stepping by the compiled fixed-operator loop."""
+
+    load = staticmethod(neighbours.warm_up)
+    accuracy = {}
+    breakdowns = ()
+    implicit = tuple(implicit_integrators())
+
+    def __init__(self, case, scene):
+        self.case, self.scene = case, scene
+        self.lat, self.op, self.ghosts = METHODS[case.method].build(case)
+        self.T0 = scene.initial(case, self.lat)
+        self.u0 = self.T0[self.lat.interior]
+        # Symmetric operators (Brookshaw's, FD) have positive pair weights: monotone.
+        self.monotone = self.op.symmetric
+        self.attrs = {"n_particles": self.lat.x.size, "n_interior": self.lat.interior.size,
+                      "n_ghosts": self.ghosts.count, "neighbours_min": int(self.op.neighbours.min()),
+                      "neighbours_max": int(self.op.neighbours.max()),
+                      "neighbours_mean": float(self.op.neighbours.mean())}
+
+    @functools.cached_property
+    def limits(self):
+        """The stability limits (``stability.analyse``): not part of the timed build."""
+        return stability.analyse(self.op, self.lat, self.case)
+
+    def accurate(self, case):
+        inner = self.lat.interior
+        exact = np.array([self.scene.exact(case, self.lat.x[inner], self.lat.y[inner], t) for t in case.times])
+        step = accurate_dt(case, self.op, self.u0, exact, smallest=self.limits["dt_limit_euler"])
+        if step is None:
+            raise Refusal(f"refused: dt = 'accurate' found no step down to the explicit Euler limit "
+                          f"{self.limits['dt_limit_euler']:.6g} s whose time error stays below the space "
+                          f"error; an explicit integrator is as cheap there: give dt, or use dt = auto "
+                          f"with euler")
+        return case.replace(dt=step.dt), step.attributes()
+
+    def dt_without_limit(self, case):
+        return dt_from_limit(case, np.inf)  # refused: dt = auto needs a limit
+
+    def warm_up(self, stepped):
+        warm_up(self.case.integrator, self.op, self.u0, stepped.dt)
+
+    def step(self, stepped, band, tolerance, progress):
+        result = integrate(self.case.integrator, self.op, self.u0, stepped.dt, stepped.out_steps, band,
                            tolerance, progress)
-    finally:
-        progress.finish()
-    attrs["solve_seconds"] = time.perf_counter() - start
-    attrs["max_overshoot"] = result.overshoot
-    if result.failed_step:
-        t = result.failed_step * stepped.dt
-        what = ("a non-finite temperature" if not np.isfinite(result.overshoot) else
-                f"a temperature {result.overshoot:.3g} degC outside [{band[0]:g}, {band[1]:g}] degC")
-        reason = (f"unstable: {case.integrator} with dt = {stepped.dt:g} s produced {what}, found at "
-                  f"step {result.failed_step} (t = {t:g} s); exact limit {limits['dt_limit']:.6g} s")
-        raise RunFailure(reason, failure_record(attrs, "unstable", reason, result.failed_step, t))
-    with np.errstate(all="ignore"):  # an overflow is reported as a non-finite value, below
-        data = _result(case, scene, lat, T0, result.states, {"status": "completed", **attrs})
-    occupied = np.isfinite(data.coords["x_position"][1])  # grid sites that hold a particle
-    infinite = [name for name, (dims, values, _) in {**data.data_vars, **data.coords}.items()
-                if not np.isfinite(values[..., occupied] if dims[-2:] == ("y", "x") else values).all()]
-    if infinite:
-        reason = (f"unstable: {', '.join(infinite)} not finite (the float range overflows with "
-                  f"a band of [{band[0]:g}, {band[1]:g}] degC); a non-finite result is no result")
-        raise RunFailure(reason, failure_record(attrs, "unstable", reason))
-    data.attrs["case_seconds"] = time.perf_counter() - case_start
-    return data
+        return stepped, result, {}
 
+    def record(self, case, states, attrs):
+        return _result(case, self.scene, self.lat, self.T0, states, attrs)
 
-def _apply_dt_rule(case, scene, lat, op, u0, limits):
-    """(the case with dt resolved, or None if its rule finds none; attributes recording the choice)."""
-    if case.dt_rule == "auto":
-        return dt_from_limit(case, limits["dt_limit"]), {}
-    if case.dt_rule == "accurate":
-        inner = lat.interior
-        exact = np.array([scene.exact(case, lat.x[inner], lat.y[inner], t) for t in case.times])
-        step = accurate_dt(case, op, u0, exact, smallest=limits["dt_limit_euler"])
-        return (None, {}) if step is None else (case.replace(dt=step.dt), step.attributes())
-    return case, {}
-
-
-def _refusal(case, limits):
-    return (f"refused: dt = {case.dt:g} s exceeds the exact {case.integrator} stability limit "
-            f"{limits['dt_limit']:.6g} s of this case (Monaghan-Cleary estimate "
-            f"{limits['dt_limit_monaghan_cleary']:.6g} s); use dt <= {limits['dt_limit']:.4g} s "
-            f"(dt = auto takes {case.dt_fraction:g} of the limit), an implicit integrator "
-            f"({', '.join(implicit_integrators())}), or allow_unstable to run it anyway")
+    def diagnostics(self, case, states):
+        return {}
 
 
 def _result(case, scene, lat, T0, states, attrs):
