@@ -10,7 +10,9 @@ import pytest
 import scipy.integrate
 import scipy.linalg
 
-from sphstudy.motion import moving
+from sphstudy.motion.heat import RHS
+from sphstudy.motion.neighbour_lists import periodic_pairs
+from sphstudy.sph.kernels import KERNEL_FLAGS
 from sphstudy.running import moving_solver
 from sphstudy.cases.case import Case
 from sphstudy.cli import main
@@ -35,7 +37,10 @@ def test_the_scene_declares_its_reference_case():
     assert CELLULAR.peclet(case) == pytest.approx(1000.0)
     assert case.t_end == 20.0 and case.times == (5.0, 10.0, 20.0)
     assert case.dx == 20.0 / case.n and case.ghost is False
-    assert case.name() == f"cellular_n{case.n}_h{case.h_over_dx:g}_ghost0"  # its defaults are not named
+    # A name lists what differs from the declared defaults (not the scene's), so that a scene's
+    # defaults can change without renaming a file: the scene's own reference case names them.
+    assert case.name() == (f"cellular_n{case.n}_h{case.h_over_dx:g}_ghost0_integrator-rk4_dt-auto_t_end20_"
+                           "times5-10-20_L20_alpha0.001_c0x5_c0y7.5")
     # A default follows the method: the grid schemes step with SSP-RK3, whose CFL limit they carry.
     assert Case(scene="cellular", method="fd").integrator == "ssp_rk3"
     # The plates keep theirs.
@@ -69,14 +74,14 @@ def test_the_lattice_limit_is_the_dense_operators(laplacian):
     column by column from the one right-hand side, on a periodic 12 x 12 lattice."""
     n, h_over_dx = 12, 1.25
     x, y = (v.ravel().astype(float) for v in np.meshgrid(np.arange(n), np.arange(n)))
-    pi, pj = moving.periodic_pairs(x, y, float(n), 2.0 * h_over_dx, Ly=float(n))
+    pi, pj = periodic_pairs(x, y, float(n), 2.0 * h_over_dx, Ly=float(n))
     everyone = np.arange(n * n)
     A = np.empty((n * n, n * n))
     for column in range(n * n):
         unit = np.zeros(n * n)
         unit[column] = 1.0
-        moving.RHS[laplacian](x, y, unit, pi, pj, moving.KERNEL_FLAGS["cubic_spline"], h_over_dx, 1.0,
-                              1.0, float(n), everyone, A[:, column], float(n))
+        RHS[laplacian](x, y, unit, pi, pj, KERNEL_FLAGS["cubic_spline"], h_over_dx, 1.0,
+                       1.0, float(n), everyone, A[:, column], float(n))
     eigenvalues = scipy.linalg.eigvals(A)
     from sphstudy.stepping import nonsymmetric
 
@@ -166,7 +171,7 @@ def test_a_moving_run_above_its_limit_is_held_to_the_tight_band():
     """allow_unstable on a scheme that may overshoot within its limit: above the limit the tight
     band holds (as on the fixed scenes), so the blow-up is stopped, not recorded as completed."""
     case = Case(scene="couette", n=41, t_end=1.0, times=(0.5, 1.0), integrator="rk4", c0y=0.0, dt=0.5,
-                allow_unstable=True, laplacian="consistent")
+                alpha=1.0, h_over_dx=1.28, allow_unstable=True, laplacian="consistent")
     with pytest.raises(RunFailure) as failure:
         moving_solver.solve(case, Progress())
     assert failure.value.record.attrs["status"] == "unstable"

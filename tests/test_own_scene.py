@@ -184,7 +184,7 @@ def test_a_process_with_a_broken_scene_installed_stops_with_its_line(tmp_path):
                             env={**os.environ, "PYTHONPATH": f"{folder}{os.pathsep}{ROOT / 'src'}"})
     assert result.returncode != 0
     assert result.stderr.strip().splitlines()[-1].startswith(
-        f"sphstudy.scenes.SceneEntryPointError: scene entry point '{point}' (group sphstudy.scenes) "
+        f"sphstudy.common.parameters.SceneEntryPointError: scene entry point '{point}' (group sphstudy.scenes) "
         "of own-not-a-scene 1.0: ")
 
 

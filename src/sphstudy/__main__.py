@@ -3,16 +3,12 @@
 
 Ctrl-C while the command starts (importing numba, scipy and the package takes about a second,
 before ``cli.main`` handles it) ends it as ``cli.main`` would: one line, status 128 + SIGINT.
-Hence the CLI is imported here, inside the handler, not by the entry point's own import. So is a
-user's broken scene (``scenes.SceneEntryPointError``, raised while the scene registry is built on
-import): one line, status 2, as bad input.
+Hence the CLI is imported here, inside the handler, not by the entry point's own import. A user's
+broken scene (``common.parameters.SceneEntryPointError``, raised while the scene registry is built
+on import) is one line and status 2, as bad input.
 """
 import signal
 import sys
-
-# The class of a broken user's scene, by name: the module defining it (sphstudy.scenes) is the one
-# whose import failed, so it cannot be imported again here to compare classes.
-SCENE_ERROR = "sphstudy.scenes.SceneEntryPointError"
 
 
 def main():
@@ -25,15 +21,12 @@ def main():
         print("sphstudy: interrupted while starting; nothing written", file=sys.stderr)
         return 128 + signal.SIGINT
     except ImportError as error:
-        if not _broken_scene(error):
+        from .common.parameters import SceneEntryPointError  # its module imported before the scenes
+
+        if not isinstance(error, SceneEntryPointError):
             raise
         print(f"sphstudy: {error}", file=sys.stderr)
         return 2
-
-
-def _broken_scene(error):
-    """Whether ``error`` is a SceneEntryPointError (or of a subclass of it)."""
-    return any(f"{cls.__module__}.{cls.__qualname__}" == SCENE_ERROR for cls in type(error).__mro__)
 
 
 if __name__ == "__main__":

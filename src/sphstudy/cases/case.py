@@ -1,7 +1,8 @@
 """``Case``: the validated, immutable description of one run, and its canonical name.
 
-Each parameter is declared once, on its Case field (``parameters.parameter``: unit, help, check,
-when it is used, how file names show it); validation, the ``sphstudy run`` options, file names
+Each parameter is declared once (``parameters.parameter``: unit, help, check, when it is used, how
+file names show it): a common one on its Case field here, a scene's in its scene's module
+(``Scene.parameters``), from which Case takes its fields (``_with_scene_parameters``); validation, the ``sphstudy run`` options, file names
 (``names``) and docs/parameters.md (``parameter_table``) derive from that. Every parameter is
 checked when a Case is made; a bad one raises ``CaseError`` naming the parameter, the value and
 what is allowed. Units: cm, s, degree_Celsius, cm2 s-1.
@@ -13,35 +14,58 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import cost
-from ..motion.advection import ADVECTION
+from ..motion.grid_schemes import ADVECTION
 from ..sph.consistent import fits_on_lattice
 from ..stepping.integrators import INTEGRATORS, implicit_integrators
 from ..files.netcdf import TEMP_SUFFIX_BYTES
 from ..sph.kernels import KERNELS
 from ..sph.laplacians import LAPLACIANS
-from ..methods.operators import METHODS
-from ..common.parameters import (UNSET, CaseError, Choice, Flag, Number, NumberOrRule, Times, Whole,
-                                 canonical, parameter, setting)
+from ..methods.spatial import METHODS
+from ..common.parameters import (TINY_TEMPERATURE, TINY_WHY, UNSET, CaseError, Choice, Flag, Number,
+                                 NumberOrRule, Times, Whole, canonical, parameter, setting)
 from ..scenes import SCENE_PARAMETERS, SCENES
 from ..stepping.timestep import DT_RULES, check_step_multiple, common_divisor
 
 # Particle shifting between steps (remedies.py): none, or Fickian (Lind, Xu, Stansby & Stansby 2012).
 SHIFTING = {"none": "no shifting", "fickian": "Fickian shifting with the Taylor correction"}
-# The smallest nonzero |temperature| (degree_Celsius), the reciprocal of the largest (1e100): the
-# squares of the errors stay normal floats, where a subnormal Ti (1e-320) loses its digits.
-TINY_TEMPERATURE = 1e-100
-TINY_WHY = ("as |T| <= 1e100 keeps squares finite, |T| >= 1e-100 keeps them normal floats; a subnormal "
-            "one (e.g. 1e-320) has lost its digits and gives another answer; choose another unit")
 # The longest case name (bytes): a file name holds 255 (Linux's NAME_MAX), less '.nc' and the
 # temporary suffix of an atomic write (io.TEMP_SUFFIX_BYTES), the same on every machine.
 MAX_NAME_BYTES = 255 - len(".nc") - TEMP_SUFFIX_BYTES
 
-@dataclass(frozen=True)
+def _with_scene_parameters(cls):
+    """``cls`` made the frozen dataclass whose fields are its own (the common parameters) and the
+    scenes' (``SCENE_PARAMETERS``), each of those after the common one it ``follows`` (after them
+    all if none), in the scenes' order: the field order, in which file names list parameters.
+    A scene's parameter that is a common one, or follows none, stops the import with one line."""
+    common = dict(cls.__annotations__)
+    annotations = {}
+    for name, declared in SCENE_PARAMETERS.items():
+        scene = next(scene for scene in SCENES.values() if name in scene.parameters)
+        if name in common:
+            raise TypeError(f"scene {scene.name} ({type(scene).__module__}.{type(scene).__name__}) "
+                            f"declares the parameter {name!r}, which every scene has; give its own "
+                            "another name")
+        if declared.follows is not None and declared.follows not in common:
+            raise TypeError(f"scene {scene.name}: its parameter {name!r} follows {declared.follows!r}, "
+                            f"not a common parameter ({', '.join(common)})")
+    for follows in (*common, None):
+        if follows is not None:
+            annotations[follows] = common[follows]
+        for name, declared in SCENE_PARAMETERS.items():
+            if declared.follows == follows:
+                annotations[name] = type(declared.default)
+                setattr(cls, name, dataclasses.field(default=UNSET, metadata={"parameter": declared}))
+    cls.__annotations__ = annotations
+    return dataclass(frozen=True)(cls)
+
+
+@_with_scene_parameters
 class Case:
     """One run of the study. Defaults: the paper's optimum, 41 x 41 particles, Euler, dt = 1 ms.
 
-    Each field declares its parameter (``parameter``): validation, the command line's options and
-    help, file names and docs/parameters.md (``parameter_table``) all come from these declarations.
+    Each field declares its parameter (``parameter``; the scenes' in their modules): validation,
+    the command line's options and help, file names and docs/parameters.md (``parameter_table``)
+    all come from these declarations.
     """
 
     scene: str = parameter(next(iter(SCENES)), "", "benchmark scene", Choice(SCENES))
@@ -77,14 +101,10 @@ class Case:
     t_end: float = parameter(8.0, "s", "end time", Number(0.0))
     times: tuple[float, ...] | None = parameter(None, "s", "output times (t_end is always one)",
                                                 Times(), default_text="the scene's up to t_end: 1 4 8 s on the plates")
-    # Lengths 10 nm to 10 km and diffusivities 1e-8 to 1e8 cm2 s-1 (gases, liquids and solids lie
-    # within 1e-4 .. 10): inside them dx^2, alpha / dx^2 and the kernel's 1 / h^3 stay far from
-    # floating-point underflow and overflow at any n memory allows.
-    L: float = parameter(10.0, "cm", "plate length along x (cellular: the periodic box's side)",
-                         Number(1e-6, 1e6, closed_below=True, closed_above=True))
-    H: float = parameter(10.0, "cm", "plate height along y, a whole multiple of dx",
-                         Number(1e-6, 1e6, closed_below=True, closed_above=True))
-    R: float = parameter(5.0, "cm", "disk radius", Number(1e-6, 1e6, closed_below=True, closed_above=True))
+    # The scenes' lengths follow here (``Scene.parameters``, follows="times").
+    # Diffusivities 1e-8 to 1e8 cm2 s-1 (gases, liquids and solids lie within 1e-4 .. 10), with the
+    # scenes' lengths 10 nm to 10 km: inside them dx^2, alpha / dx^2 and the kernel's 1 / h^3 stay
+    # far from floating-point underflow and overflow at any n memory allows.
     alpha: float = parameter(1.0, "cm2 s-1", "thermal diffusivity",
                              Number(1e-8, 1e8, closed_below=True, closed_above=True))
     # |Ti| and |Tb| up to 1e100, so that Ti - Tb and the error's squares stay finite; a nonzero one
@@ -94,32 +114,7 @@ class Case:
                           Number(-1e100, 1e100, closed_below=True, closed_above=True,
                                  nonzero="errors are in percent of Ti", smallest=TINY_TEMPERATURE,
                                  why_smallest=TINY_WHY))
-    Tb: float = parameter(0.0, "degree_Celsius", "wall temperature",
-                          Number(-1e100, 1e100, closed_below=True, closed_above=True,
-                                 smallest=TINY_TEMPERATURE, why_smallest=TINY_WHY))
-    # The convective walls' data (scene convective_plate; the scene bounds the Biot number hc L / k).
-    k: float = parameter(1.0, "W cm-1 K-1", "thermal conductivity (convective walls)",
-                         Number(1e-6, 1e6, closed_below=True, closed_above=True))
-    hc: float = parameter(0.1, "W cm-2 K-1", "heat transfer coefficient of the convective walls",
-                          Number(1e-6, 1e6, closed_below=True, closed_above=True))
-    T_inf: float = parameter(0.0, "degree_Celsius", "ambient temperature of the convective walls",
-                             Number(-1e100, 1e100, closed_below=True, closed_above=True,
-                                    smallest=TINY_TEMPERATURE, why_smallest=TINY_WHY))
-    # Heat carried by plane Couette flow (scene couette): u = (gamma (y - gap/2), 0) between plates
-    # at y = 0 and y = gap sliding with the flow; Ti is the Gaussian's amplitude over Tb.
-    gamma: float = parameter(1.0, "s-1", "shear rate of the Couette flow (0: no flow)",
-                             Number(0.0, 1e6, closed_below=True, closed_above=True))
-    sigma0: float = parameter(1.0, "cm", "initial width of the Gaussian spot (couette, cellular)",
-                              Number(1e-6, 1e6, closed_below=True, closed_above=True))
-    Lx: float = parameter(20.0, "cm", "period of the Couette channel along x, a whole multiple of dx",
-                          Number(1e-6, 1e6, closed_below=True, closed_above=True))
-    gap: float = parameter(20.0, "cm", "distance between the Couette plates; dx = gap / (n - 1)",
-                           Number(1e-6, 1e6, closed_below=True, closed_above=True))
-    c0x: float = parameter(10.0, "cm", "initial centre of the Gaussian along x, in [0, Lx) (cellular: [0, L))",
-                           Number(-1e6, 1e6, closed_below=True, closed_above=True))
-    c0y: float = parameter(2.5, "cm", "initial centre of the Gaussian above the mid-plane, in (-gap/2, gap/2) "
-                           "(cellular: its y, in [0, L))",
-                           Number(-1e6, 1e6, closed_below=True, closed_above=True))
+    # The scenes' temperatures, walls' data and flows follow here (follows="Ti").
     advection: str = parameter(
         "muscl", "", "grid scheme for moving material: muscl (MC limiter), weno5 (WENO5-JS), comoving "
         "(the grid sheared with the flow)", Choice(ADVECTION),
@@ -139,10 +134,7 @@ class Case:
                           used_only_if=(lambda case: case.jitter > 0, "<<jitter>> > 0"))
     allow_large: bool = parameter(False, "", f"run a case over this machine's memory or over {cost.MAX_STEPS:g} "
                                   "steps instead of refusing it", Flag(), in_name=False)
-    # Heat wound up by the cellular (Taylor-Green) flow (scene cellular): stream function
-    # psi = (U0 L / 2 pi) sin(2 pi x / L) sin(2 pi y / L) on the periodic box [0, L)^2.
-    U0: float = parameter(1.0, "cm s-1", "largest speed of the cellular flow (0: no flow)",
-                          Number(0.0, 1e6, closed_below=True, closed_above=True))
+    # The cellular flow's speed follows here (follows="allow_large").
     # The remedies of particles a flow disorders (SPH on a scene whose motion disorders them).
     remesh_every: int = parameter(
         0, "", "SPH on a disordering flow: remesh the particles onto the lattice every this many steps "
@@ -194,6 +186,17 @@ class Case:
         if name in fixes:
             return fixes[name]
         return SCENES[self.scene].defaults(self).get(name, PARAMETERS[name].default)
+
+    def named_default(self, name):
+        """The value of parameter ``name`` that the case's name leaves out: the one the method
+        fixes, else the declared one, not the scene's (so a scene's defaults may change without
+        renaming its cases); for the output times, the default scene's up to t_end."""
+        fixes = METHODS[self.method].fixes
+        if name in fixes:
+            return fixes[name]
+        if name == "times":
+            return SCENES[PARAMETERS["scene"].default].output_times(self.t_end)
+        return PARAMETERS[name].default
 
     def _check_method_solves_scene(self):
         """The scene must list the method (the spectral method needs a periodic box)."""
@@ -274,7 +277,8 @@ class Case:
         size = len(self.name().encode())
         if size > MAX_NAME_BYTES:
             items = sorted(((len(name_item(name, value).encode()), name)
-                            for name, value in self.changes().items() if PARAMETERS[name].in_name),
+                            for name, value in self._differing(self.named_default).items()
+                            if PARAMETERS[name].in_name),
                            reverse=True)[:3]
             longest = ", ".join(f"<<{name}>> ({length} bytes)" for length, name in items)
             raise CaseError(f"the case name has {size} bytes, over the {MAX_NAME_BYTES} a case file's "
@@ -356,26 +360,26 @@ class Case:
     def changes(self):
         """The parameters that differ from their defaults for this scene and method (``default``;
         {name: value}, in field order); output times count as default when they are the scene's
-        times up to t_end."""
-        changed = {}
-        for name, value in self.parameters().items():
-            usual = self.default_times() if name == "times" else self.default(name)
-            if value != usual:
-                changed[name] = value
-        return changed
+        times up to t_end. The options of ``sphstudy run`` that make this case (``names.cli_args``)."""
+        return self._differing(lambda name: self.default_times() if name == "times" else self.default(name))
+
+    def _differing(self, usual):
+        """{name: value} of the parameters whose value is not ``usual(name)``, in field order."""
+        return {name: value for name, value in self.parameters().items() if value != usual(name)}
 
     def name(self):
         """Canonical file stem: the scene, n, the method unless it is the default one, the method's
         ``head`` parameters (SPH: h and ghost, the study axes), then every other parameter that
-        differs from its default, changes the result and is ``in_name``, as ``<tag><value>``. One
-        case, one name; adding a parameter with a default leaves the names of existing cases as
-        they were."""
+        differs from its declared default (``named_default``: not the scene's), changes the result
+        and is ``in_name``, as ``<tag><value>``, in field order. One case, one name; adding a
+        parameter with a default, or changing a scene's defaults, leaves the names of existing
+        cases as they were."""
         head = METHODS[self.method].head
         parts = [self.scene, f"n{self.n}"]
         if self.method != PARAMETERS["method"].default:
             parts.append(self.method)
         parts += [name_item(name, getattr(self, name)) for name in head]
-        for name, value in self.changes().items():
+        for name, value in self._differing(self.named_default).items():
             if name not in (*NAME_HEAD, *head) and PARAMETERS[name].in_name and self.uses(name)[0]:
                 parts.append(name_item(name, value))
         return "_".join(parts)

@@ -8,7 +8,7 @@ import re
 
 from .case import METHOD_PARAMETERS, NAME_HEAD, PARAMETERS, Case
 from ..common.parameters import CaseError, canonical
-from ..methods.operators import METHODS
+from ..methods.spatial import METHODS
 from ..scenes import SCENE_PARAMETERS, SCENES
 
 
@@ -40,7 +40,18 @@ def case_from_name(stem, allow_large=False):
     changes = _parse_changes(text, rest)
     if changes is None:
         raise CaseError(f"{stem!r} is not a case name: cannot read {text!r} as parameters")
-    case = Case(**given, **changes, allow_large=allow_large)
+    # A parameter the name leaves out has its declared default (``Case.named_default``), where
+    # the scene's own may differ: given, except one used only if another is set, which keeps the
+    # scene's where the case does not use it (``_check_unused_parameters``).
+    left_out = {name: PARAMETERS[name].default for name in rest
+                if name not in changes and PARAMETERS[name].used_only_if is None}
+    if "times" in left_out:
+        left_out["times"] = SCENES[PARAMETERS["scene"].default].output_times(
+            changes.get("t_end", PARAMETERS["t_end"].default))
+    case = Case(**given, **changes, **left_out, allow_large=allow_large)
+    if conditional := {name: case.named_default(name) for name in rest if name not in changes
+                       and case.uses(name)[0] and getattr(case, name) != case.named_default(name)}:
+        case = case.replace(**conditional)
     if case.name() != stem:
         raise CaseError(f"{stem!r} is not a canonical case name (that case is named {case.name()!r})")
     return case
@@ -97,8 +108,8 @@ def _reads_as_number(text):
 
 def cli_args(case):
     """The ``sphstudy run`` options that reproduce ``case``: those of the parameters that differ
-    from their defaults (the scene among them), so a new parameter with a default leaves every
-    existing command as it was (and Snakemake does not rerun the cases for it)."""
+    from the defaults ``sphstudy run`` takes (``Case.changes``: the scene's own among them; the
+    scene is one), so a new parameter with a default leaves every existing command as it was."""
     args = []
     for name, value in case.changes().items():
         option = "--" + name.replace("_", "-")

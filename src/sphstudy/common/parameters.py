@@ -2,7 +2,7 @@
 module may import (numpy only).
 
 A Case field declares its ``Parameter`` (unit, help, check, when it is used, how file names show
-it); the checks here validate one value each and raise ``CaseError`` naming the parameter, the
+it), or a scene does (``declare``; ``Scene.parameters``); the checks here validate one value each and raise ``CaseError`` naming the parameter, the
 value and what is allowed. ``canonical`` is the one text form of a value (file names, wildcards).
 """
 import dataclasses
@@ -15,6 +15,12 @@ import numpy as np
 
 # A parameter named in a CaseError's template: <<name>>, or <<name=value>> for a setting.
 _MARK = re.compile(r"<<(\w+)(?:=([^>]*))?>>")
+
+
+class SceneEntryPointError(ImportError):
+    """A scene entry point (group ``sphstudy.scenes``, ``scenes.ENTRY_POINT_GROUP``) that gives no
+    usable scene; the message, one line, names the entry point and its distribution. Here, below
+    the scenes, so that the command can report it when building the scene registry failed."""
 
 
 class CaseError(ValueError):
@@ -52,6 +58,12 @@ def setting(name, value):
     text = ("true" if value else "false") if isinstance(value, (bool, np.bool_)) else canonical(value)
     return f"<<{name}={text}>>"
 
+
+# The smallest nonzero |temperature| (degree_Celsius), the reciprocal of the largest (1e100): the
+# squares of the errors stay normal floats, where a subnormal Ti (1e-320) loses its digits.
+TINY_TEMPERATURE = 1e-100
+TINY_WHY = ("as |T| <= 1e100 keeps squares finite, |T| >= 1e-100 keeps them normal floats; a subnormal "
+            "one (e.g. 1e-320) has lost its digits and gives another answer; choose another unit")
 
 # canonical writes floats in scientific notation outside [SCIENTIFIC_BELOW, SCIENTIFIC_FROM).
 SCIENTIFIC_BELOW, SCIENTIFIC_FROM = 1e-16, 1e16
@@ -265,8 +277,10 @@ class Parameter:
     """One Case parameter: its unit ('' for names, flags and counts, '1' for ratios), help text,
     check, a condition without which it changes nothing (``used_only_if``: (test of the case,
     the condition as message text)), whether file names hold it (``in_name``) and as what text
-    (``tag``), and the default's words where its value does not say it (``default_text``).
-    ``name`` and ``default`` come from the Case field declaring it (its annotation: the type)."""
+    (``tag``), the default's words where its value does not say it (``default_text``), and for a
+    scene's parameter the common one it follows in Case's field order and so in file names
+    (``follows``; None: after them all). ``default``: the value of the declaration (a scene's
+    defaults may differ, ``Scene.defaults``); ``name``: the Case field's."""
 
     unit: str
     help: str
@@ -275,6 +289,7 @@ class Parameter:
     in_name: bool = True
     tag: str = None
     default_text: str = None
+    follows: str = None
     name: str = None
     default: object = None
 
@@ -300,11 +315,16 @@ class _Unset:
 UNSET = _Unset()
 
 
+def declare(default, unit, help, check, **details):
+    """The ``Parameter`` (see there) with ``default``, the value a scene or method that declares
+    none of its own takes."""
+    return Parameter(unit, help, check, default=default, **details)
+
+
 def parameter(default, unit, help, check, **details):
-    """A Case field declaring its ``Parameter`` (see there) with ``default``, the value a scene or
-    method that declares none of its own takes."""
-    return dataclasses.field(default=UNSET,
-                             metadata={"parameter": Parameter(unit, help, check, default=default, **details)})
+    """A Case field declaring its ``Parameter`` (``declare``): not given, it is ``UNSET``."""
+    return dataclasses.field(default=UNSET, metadata={"parameter": declare(default, unit, help, check,
+                                                                           **details)})
 
 
 

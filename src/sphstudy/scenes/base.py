@@ -6,12 +6,32 @@ import numpy as np
 from ..stepping.integrators import INTEGRATORS
 from ..sph.laplacians import CONSERVATIVE
 from ..sph.neighbours import pairs_within
-from ..common.parameters import CaseError, setting
+from ..common.parameters import CaseError, Number, declare, setting
 from ..sph.particles import lattice, wall_images
 from ..stepping.timestep import default_times
 
 # The five-point stencil's reach: the four neighbours at dx and not the diagonals at 1.41 dx.
 FIVE_POINT_REACH = 1.2
+
+
+@dataclasses.dataclass(frozen=True)
+class Motion:
+    """How a moving scene's material moves (``Scene.motion``); the solver picks its neighbour search
+    from it, and the Laplacians only read positions (PySPH's split).
+
+    carried: False: the positions are known in closed form (the ``motion`` of the scene's
+      ``particles``); True: a velocity field moves them, and the integrator carries the positions
+      with T;
+    rigid_rows: the lattice's rows move rigidly (a shear flow), so one stencil per row replaces a
+      neighbour list; else a list rebuilt when the particles have moved far enough;
+    rate: bound on the relative speed of neighbours, |u_i - u_j| <= rate |x_i - x_j| (s^-1): the
+      strain per unit time that bounds dt;
+    period: (Lx, Ly), the periodic box (cm; inf: not periodic in that direction)."""
+
+    carried: bool
+    rigid_rows: bool
+    rate: float
+    period: tuple
 
 
 class Scene:
@@ -25,12 +45,19 @@ class Scene:
     name = ""
     title = ""  # what the figures call it
     peclet_words = ""  # how its Peclet number is defined (a moving scene's)
-    uses = ()  # Case parameters this scene reads, beyond those every scene reads
+    # The Case parameters this scene reads beyond those every scene reads: {name: declaration}
+    # (``parameters.declare``; a parameter another scene declares too is that scene's declaration).
+    parameters = {}
     moving = False  # whether its material moves (the solver then rebuilds as it goes)
     disorders = False  # whether its flow disorders the particles (remeshing and shifting apply)
     methods = ("sph", "fd")  # the spatial methods (operator.METHODS) that can solve it
     has_exact = True  # whether ``exact`` is a closed form (else a converged reference: reference.py)
     paper = False  # whether it is the benchmark the paper solved (Fig. 3 draws its h_opt)
+
+    @property
+    def uses(self):
+        """The names of this scene's ``parameters`` (the other scenes' must keep their defaults)."""
+        return tuple(self.parameters)
 
     def defaults(self, case):
         """This scene's own defaults ({parameter: value}; they may follow ``case.method`` and
@@ -63,10 +90,23 @@ class Scene:
     def check(self, case):
         """Geometry checks beyond the parameters' own (raise ``case.CaseError``); none by default."""
 
+    def motion(self, case):
+        """How its material moves (a ``Motion``; None: it stays)."""
+        return None
+
 
 class Rectangle(Scene):
     """A plate [0, L] x [0, H] on the lattice, each of its four walls (x = 0, x = L, y = 0, y = H)
     a ``particles.Wall``; particles on a held wall are held, all others evolve."""
+
+    # Lengths 10 nm to 10 km (and diffusivities 1e-8 to 1e8 cm2 s-1, case.py): inside them dx^2,
+    # alpha / dx^2 and the kernel's 1 / h^3 stay far from floating-point underflow and overflow.
+    parameters = {
+        "L": declare(10.0, "cm", "plate length along x (cellular: the periodic box's side)",
+                     Number(1e-6, 1e6, closed_below=True, closed_above=True), follows="times"),
+        "H": declare(10.0, "cm", "plate height along y, a whole multiple of dx",
+                     Number(1e-6, 1e6, closed_below=True, closed_above=True), follows="times"),
+    }
 
     def extent(self, case):
         return case.L, case.H

@@ -16,8 +16,10 @@ import math
 
 import numpy as np
 
-from ..common.parameters import CaseError, setting
-from .base import Scene, check_lattice_start, check_moving_integrator
+from ..common.parameters import CaseError, Number, declare, setting
+from .base import Motion, Rectangle, Scene, check_lattice_start, check_moving_integrator
+from .couette import Couette
+from .plate import Plate
 
 # The scene's output times (s) before t_end when none are given: the spot a quarter, half and one
 # turn of the cell's centre on (at the defaults, L / U0 = 20 s a turn).
@@ -33,7 +35,13 @@ class Cellular(Scene):
     name = "cellular"
     title = "Heat wound up by a cellular flow"
     peclet_words = "Pe = U0 sigma0 / alpha"
-    uses = ("L", "Tb", "U0", "sigma0", "c0x", "c0y")
+    # The box's side is the plate's length, the spot's width and centre the Couette spot's; U0
+    # follows the common parameters added before it (allow_large), where file names have it.
+    parameters = {"L": Rectangle.parameters["L"], "Tb": Plate.parameters["Tb"],
+                  **{name: Couette.parameters[name] for name in ("sigma0", "c0x", "c0y")},
+                  "U0": declare(1.0, "cm s-1", "largest speed of the cellular flow (0: no flow)",
+                                Number(0.0, 1e6, closed_below=True, closed_above=True),
+                                follows="allow_large")}
     moving = True
     disorders = True
     methods = ("sph", "fd", "spectral")
@@ -112,6 +120,11 @@ class Cellular(Scene):
         """The flow's largest velocity gradient (s^-1), U0 2 pi / L: the cells' rotation at their
         centres and the stretching at their corners."""
         return case.U0 * 2.0 * math.pi / case.L
+
+    def motion(self, case):
+        """Particles the Taylor-Green velocity carries (their positions integrated), the largest
+        velocity gradient bounding their relative speed, the periodic box."""
+        return Motion(carried=True, rigid_rows=False, rate=self.shear_rate(case), period=(case.L, case.L))
 
     def held_temperature(self, case):
         """The background Tb (no particle is held: the box has no walls)."""

@@ -13,7 +13,7 @@ term is below TAIL times the leading one once exp(-(beta_n^2 - beta_0^2) a t) < 
 import numpy as np
 
 from . import analytic
-from ..common.parameters import CaseError
+from ..common.parameters import TINY_TEMPERATURE, TINY_WHY, CaseError, Number, declare
 from ..sph.particles import convective, insulated
 from .base import Rectangle
 
@@ -101,7 +101,16 @@ class ConvectivePlate(Rectangle):
 
     name = "convective_plate"
     title = "The plate with convective walls"
-    uses = ("L", "H", "k", "hc", "T_inf")
+    # The convective walls' data (the scene bounds the Biot number hc L / k, ``BIOT_RANGE``).
+    parameters = {**Rectangle.parameters,
+                  "k": declare(1.0, "W cm-1 K-1", "thermal conductivity (convective walls)",
+                               Number(1e-6, 1e6, closed_below=True, closed_above=True), follows="Ti"),
+                  "hc": declare(0.1, "W cm-2 K-1", "heat transfer coefficient of the convective walls",
+                                Number(1e-6, 1e6, closed_below=True, closed_above=True), follows="Ti"),
+                  "T_inf": declare(0.0, "degree_Celsius", "ambient temperature of the convective walls",
+                                   Number(-1e100, 1e100, closed_below=True, closed_above=True,
+                                          smallest=TINY_TEMPERATURE, why_smallest=TINY_WHY),
+                                   follows="Ti")}
 
     # Biot numbers hc L / k (and hc H / k) from 1e-6 to 1e6 span nearly insulated to nearly held
     # walls; beyond, the Robin roots sit within round-off of those limits' roots.

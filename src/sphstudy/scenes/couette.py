@@ -18,14 +18,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import couette_exact
-from ..motion.moving import ShearMotion
+from ..motion.flows import ShearMotion
 from ..sph.kernels import KERNELS
-from ..common.parameters import CaseError
-from .base import Scene, check_lattice_start, check_moving_integrator
+from ..common.parameters import CaseError, Number, declare
+from .base import Motion, Scene, check_lattice_start, check_moving_integrator
+from .plate import Plate
 
 # The largest wall term of the unbounded exact solution, in units of Ti - Tb, a case may have: a
 # tenth of the smallest error the study measures (about 1e-4 % of Ti - Tb).
 WALL_TOLERANCE = 1e-7
+# The spacing (s) of the output times when none are given: six to the reference case's strain 3.
+OUTPUT_STEP = 0.5
 
 
 @dataclass(frozen=True)
@@ -83,8 +86,35 @@ class Couette(Scene):
     name = "couette"
     title = "Heat carried by Couette flow"
     peclet_words = "Pe = gamma sigma0^2 / alpha"
-    uses = ("Tb", "gamma", "sigma0", "Lx", "gap", "c0x", "c0y")
+    # u = (gamma (y - gap/2), 0) between plates at y = 0 and y = gap sliding with the flow; Ti is
+    # the Gaussian's amplitude over Tb. The spot's width and centre are the cellular scene's too.
+    parameters = {
+        "Tb": Plate.parameters["Tb"],
+        "gamma": declare(1.0, "s-1", "shear rate of the Couette flow (0: no flow)",
+                         Number(0.0, 1e6, closed_below=True, closed_above=True), follows="Ti"),
+        "sigma0": declare(1.0, "cm", "initial width of the Gaussian spot (couette, cellular)",
+                          Number(1e-6, 1e6, closed_below=True, closed_above=True), follows="Ti"),
+        "Lx": declare(20.0, "cm", "period of the Couette channel along x, a whole multiple of dx",
+                      Number(1e-6, 1e6, closed_below=True, closed_above=True), follows="Ti"),
+        "gap": declare(20.0, "cm", "distance between the Couette plates; dx = gap / (n - 1)",
+                       Number(1e-6, 1e6, closed_below=True, closed_above=True), follows="Ti"),
+        "c0x": declare(10.0, "cm", "initial centre of the Gaussian along x, in [0, Lx) (cellular: [0, L))",
+                       Number(-1e6, 1e6, closed_below=True, closed_above=True), follows="Ti"),
+        "c0y": declare(2.5, "cm", "initial centre of the Gaussian above the mid-plane, in (-gap/2, gap/2) "
+                       "(cellular: its y, in [0, L))",
+                       Number(-1e6, 1e6, closed_below=True, closed_above=True), follows="Ti"),
+    }
     moving = True
+
+    def defaults(self, case):
+        """The Couette study's reference case: Pe = gamma sigma0^2 / alpha = 1000 to strain 3, RK4
+        on particles, the grid schemes' SSP-RK3 on the grid (its names list these: ``Case.name``)."""
+        return {"n": 81, "h_over_dx": 1.25, "alpha": 1e-3, "t_end": 3.0, "dt": "auto",
+                "integrator": "ssp_rk3" if case.method == "fd" else "rk4"}
+
+    def output_times(self, t_end):
+        """Every OUTPUT_STEP s before t_end, and t_end."""
+        return tuple(OUTPUT_STEP * k for k in range(1, math.ceil(t_end / OUTPUT_STEP))) + (float(t_end),)
 
     def extent(self, case):
         return case.Lx, case.gap
@@ -155,6 +185,10 @@ class Couette(Scene):
     def shear_rate(self, case):
         """du/dy of the flow (s^-1): the strain grows as shear_rate * t."""
         return case.gamma
+
+    def motion(self, case):
+        """Rows that move rigidly, in closed form (``ShearMotion``), at the shear rate, periodic in x."""
+        return Motion(carried=False, rigid_rows=True, rate=self.shear_rate(case), period=(case.Lx, math.inf))
 
     def velocity(self, case, y):
         """The flow's x velocity (cm s-1) at heights y (cm)."""

@@ -33,9 +33,10 @@ from scipy.special import j0, j1
 
 from . import analytic
 from ..sph.kernels import KERNELS
-from ..common.parameters import CaseError
+from ..common.parameters import CaseError, Number, declare
 from ..sph.particles import Ghosts, Lattice
 from .base import Scene
+from .plate import Plate
 
 # The first zero of J0: the slowest mode's wave number times R.
 FIRST_ZERO = 2.404825557695773
@@ -288,7 +289,9 @@ class Disk(Scene):
 
     name = "disk"
     title = "The disk"
-    uses = ("R", "Tb")
+    parameters = {"R": declare(5.0, "cm", "disk radius", Number(1e-6, 1e6, closed_below=True, closed_above=True),
+                               follows="times"),
+                  "Tb": Plate.parameters["Tb"]}
 
     def extent(self, case):
         return 2.0 * case.R, 2.0 * case.R

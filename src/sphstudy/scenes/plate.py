@@ -10,6 +10,7 @@ P(x, L, t) = (4 / pi) sum_{k odd} exp(-alpha pi^2 k^2 t / L^2) sin(k pi x / L) /
 import numpy as np
 
 from . import analytic
+from ..common.parameters import TINY_TEMPERATURE, TINY_WHY, Number, declare
 from ..sph.particles import dirichlet
 from .base import Rectangle
 
@@ -64,7 +65,12 @@ class Plate(Rectangle):
 
     name = "plate"
     title = "The plate of the paper"
-    uses = ("L", "H", "Tb")
+    # |Tb| up to 1e100 and a nonzero one from 1e-100 on, like Ti's (``TINY_TEMPERATURE``).
+    parameters = {**Rectangle.parameters,
+                  "Tb": declare(0.0, "degree_Celsius", "wall temperature",
+                                Number(-1e100, 1e100, closed_below=True, closed_above=True,
+                                       smallest=TINY_TEMPERATURE, why_smallest=TINY_WHY),
+                                follows="Ti")}
     paper = True
 
     def walls(self, case):
