@@ -60,4 +60,5 @@ def test_the_cellular_snippet_keeps_every_methods_rows(tmp_path):
     printed = _printed(snippets()[1], {'"results/cellular/cases"': repr(str(tmp_path / "cases"))})
     for method in ("sph", "fd", "spectral"):
         assert re.search(rf"^{method}\b", printed, re.M), printed
-    assert len(re.findall(r"\d\.\d+(e-?\d+)?\s*$", printed, re.M)) == 4, printed  # one error per case
+    errors = [line for line in printed.splitlines()[2:] if re.search(r"\s\d+\.\d+(e-?\d+)?$", line)]
+    assert len(errors) == 4, printed  # one error per case, under the two header lines
