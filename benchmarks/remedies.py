@@ -32,7 +32,8 @@ from record import add_options, parse, recorded  # the sibling module (this fold
 from sphstudy.motion.flows import taylor_green
 from sphstudy.motion.heat import brookshaw_rhs
 from sphstudy.motion.neighbour_lists import periodic_pairs
-from sphstudy.sph.kernels import kernel_arrays, KERNEL_FLAGS, kernel_w, SUPPORT_FACTORS
+from sphstudy.sph.compiled_kernels import kernel_arrays, kernel_w
+from sphstudy.sph.kernels import KERNEL_FLAGS, SUPPORT_FACTORS
 from sphstudy.motion import remedies as rm
 
 L, U0, DT, H_OVER_DX, KERNEL = 20.0, 1.0, 0.02, 1.25, "cubic_spline"

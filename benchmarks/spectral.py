@@ -23,6 +23,7 @@ import numpy as np
 
 from record import add_options, parse, recorded  # the sibling module (this folder is on sys.path when run)
 from sphstudy.methods import spectral as sp
+from sphstudy.methods import spectral_rules as rules
 
 L, U0, SIGMA0, C0X, C0Y = 20.0, 1.0, 1.0, 5.0, 7.5
 CASES = (("1000", 1e-3, (5.0, 10.0, 20.0), "2N", True), ("1e4", 1e-4, (5.0, 10.0), "N/2", False))
@@ -60,7 +61,7 @@ def measure(cases, points):
     rng = np.random.default_rng(0)
     x, y = rng.uniform(0.0, L, points), rng.uniform(0.0, L, points)
     print(f"L = {L:g} cm, U0 = {U0:g} cm/s, sigma0 = {SIGMA0:g} cm, c0 = ({C0X:g}, {C0Y:g}) cm, unit spot; "
-          f"CFL {sp.CFL:g}, TAIL {sp.TAIL:g}, EVAL_TOL {sp.EVAL_TOL:g}; differences: max over {points} "
+          f"CFL {rules.CFL:g}, TAIL {rules.TAIL:g}, EVAL_TOL {sp.EVAL_TOL:g}; differences: max over {points} "
           "random points, units of A\n")
     sp.solve(L, U0, 1.0, SIGMA0, C0X, C0Y, 64, [1.0])  # loads the compiled loops before any timing
     print("N(t): ``resolution`` for that output time alone; N: the solve's (for the last output). space: "
@@ -73,7 +74,7 @@ def measure(cases, points):
           "| kept | dropped |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for pe, alpha, times, space_check, half_step in cases:
-        N, _ = sp.resolution(L, U0, alpha, SIGMA0, times[-1])
+        N, _ = rules.resolution(L, U0, alpha, SIGMA0, times[-1])
         args = (L, U0, alpha, SIGMA0, C0X, C0Y)
         reference, wall, cpu = timed(lambda: sp.solve(*args, N, times))
         dt = reference.dt
@@ -86,7 +87,7 @@ def measure(cases, points):
         for k, t in enumerate(times):
             m_lo, m_hi, n_hi, dropped = sp.truncation(reference, k)
             half_text = f"{half[k]:.2e}" if half else "(not run)"
-            print(f"| {pe} | {t:g} | {sp.resolution(L, U0, alpha, SIGMA0, t)[0]} | {N} | {dt:.4g} "
+            print(f"| {pe} | {t:g} | {rules.resolution(L, U0, alpha, SIGMA0, t)[0]} | {N} | {dt:.4g} "
                   f"| {round(t / dt)} | {space_check}: {space[k]:.2e} | {half_text} | {double[k]:.2e} "
                   f"| {sp.spectral_tail(reference, k):.2e} | {wall:.1f} ({cpu:.1f}) "
                   f"| {evaluated[k][1]:.2f} ({evaluated[k][2]:.2f}) | {(m_hi - m_lo + 1) * (n_hi + 1)} "

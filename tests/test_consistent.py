@@ -6,7 +6,8 @@ import pytest
 from sphstudy import Case, CaseError, run_case
 from sphstudy.methods import stability
 from sphstudy.stepping.integrators import INTEGRATORS
-from sphstudy.sph.consistent import SMALLEST_PIVOT, conditioned, fits_on_lattice
+from sphstudy.sph.consistent import conditioned, fits_on_lattice
+from sphstudy.sph.moment_cholesky import SMALLEST_PIVOT
 from sphstudy.sph.kernels import KERNEL_FLAGS, KERNELS
 from sphstudy.motion.heat import _moment_solve, consistent_rhs
 from sphstudy.motion.neighbour_lists import periodic_pairs

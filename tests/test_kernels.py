@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from sphstudy.sph.kernels import KERNEL_FLAGS, KERNELS, SUPPORT_FACTORS, flag_of, kernel_arrays
+from sphstudy.sph.compiled_kernels import kernel_arrays
+from sphstudy.sph.kernels import KERNEL_FLAGS, KERNELS, SUPPORT_FACTORS, flag_of
 
 KERNEL_NAMES = sorted(KERNELS)
 H = 0.7  # cm, any positive value

@@ -4,26 +4,21 @@ costed, or a study's table is read. Each entry point is imported in a fresh inte
 import ast
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
 HEAVY = ("numba", "scipy")
 
-# The registries a case checks its names against, whose records are plain data: their compiled
-# loops and SuperLU drivers are imported by the record's method that runs them; and the package's
-# root, which the Snakefile imports.
+# The records a case is checked against and the modules that plan a study and read its table: their
+# compiled loops, SuperLU drivers and Bessel functions are imported by the function that runs them;
+# and the package's root, which the Snakefile imports.
 LIGHT = ["sphstudy", "sphstudy.stepping.integrators", "sphstudy.stepping.amplification",
-         "sphstudy.motion.grid_schemes"]
-# Still heavy through modules outside the stepping, method and grid-scheme records (each imports
-# numba or scipy at its top): the kernels' and the consistent moment matrices' numba forms
-# (sph/kernels.py, sph/consistent.py), the scenes' imports (scenes/base.py: sph.neighbours;
-# scenes/couette.py: motion.flows; scenes/disk.py: scipy.special), the cost model's spectral step
-# limit (methods/spectral.py).
-STILL_HEAVY = pytest.mark.xfail(strict=True, reason="kernels, consistent, scenes and spectral import "
-                                                    "numba or scipy at their top")
-PLANNING = ["sphstudy.methods.spatial", "sphstudy.sph.laplacians", "sphstudy.cases.case",
-            "sphstudy.cases.names", "sphstudy.cases.cost", "sphstudy.study.configs",
-            "sphstudy.study.table"]
+         "sphstudy.motion.grid_schemes", "sphstudy.sph.kernels", "sphstudy.methods.spatial",
+         "sphstudy.methods.spectral_rules", "sphstudy.sph.laplacians", "sphstudy.scenes",
+         "sphstudy.cases.case", "sphstudy.cases.names", "sphstudy.cases.cost",
+         "sphstudy.running.batch", "sphstudy.running.reference", "sphstudy.study.configs",
+         "sphstudy.study.table"]
 
 
 def loaded_after(statement):
@@ -34,20 +29,56 @@ def loaded_after(statement):
     return ast.literal_eval(result.stdout.strip().splitlines()[-1])
 
 
-@pytest.mark.parametrize("module", [*LIGHT, *(pytest.param(module, marks=STILL_HEAVY)
-                                              for module in PLANNING)])
+@pytest.mark.parametrize("module", LIGHT)
 def test_a_planning_module_imports_no_numba_or_scipy(module):
     assert loaded_after(f"import {module}") == []
 
 
 @pytest.mark.parametrize("entry", [
-    pytest.param("from sphstudy.study.configs import load_study", marks=STILL_HEAVY),
-    pytest.param("from sphstudy.cases.names import case_from_name; case_from_name('plate_n21_h1.28_ghost1')",
-                 marks=STILL_HEAVY),
-    pytest.param("import sphstudy; sphstudy.load_runs, sphstudy.load_table; "
-                 "from sphstudy.study.table import load_table", marks=STILL_HEAVY)])
+    "from sphstudy.study.configs import load_study",
+    "from sphstudy.cases.names import case_from_name; case_from_name('plate_n21_h1.28_ghost1')",
+    "import sphstudy; sphstudy.load_runs, sphstudy.load_table; from sphstudy.study.table import load_table"])
 def test_planning_and_reading_a_table_import_no_numba_or_scipy(entry):
     assert loaded_after(entry) == []
+
+
+PARAMS = Path(__file__).parents[1] / "params"
+# A cellular study of every method, whose cases are measured against a spectral reference.
+CELLULAR = {"name": "light", "fixed": {"scene": "cellular", "t_end": 1.0, "times": [1.0]},
+            "grids": [{"method": ["sph", "fd", "spectral"], "n": [32]}]}
+
+
+def planning(config):
+    """What the Snakefile does before any job: the study, its cases' references, its batches."""
+    return ("from sphstudy.study.configs import load_study\n"
+            "from sphstudy.running import batch, reference\n"
+            "from sphstudy.scenes import SCENES\n"
+            f"study = load_study({config!r})\n"
+            "assert study.cases\n"
+            "[reference.reference_case(c).name() for c in study.cases if not SCENES[c.scene].has_exact]\n"
+            "batch.plan(study.cases)")
+
+
+@pytest.mark.parametrize("config", [str(PARAMS / "study.yaml"), str(PARAMS / "couette_h.yaml"), CELLULAR])
+def test_planning_a_study_imports_no_numba_or_scipy(config):
+    """The default study, a Couette study and a cellular study of every method, planned as the
+    Snakefile plans them, load neither."""
+    assert loaded_after(planning(config)) == []
+
+
+def test_planning_a_consistent_case_loads_only_its_moment_test():
+    """A consistent-Laplacian case's check runs the moment test (compiled) on the lattice: numba
+    loads (scipy with it), and the case is checked by it: an h/dx just above sqrt(2) / support factor
+    is refused, its diagonal neighbours' weight too small to condition the fit."""
+    statement = (planning({"name": "c", "grids": [{"laplacian": ["consistent"], "n": [21]}]}) + "\n"
+                 "from sphstudy.cases.case import Case\n"
+                 "from sphstudy.common.parameters import CaseError\n"
+                 "try:\n"
+                 "    Case(laplacian='consistent', h_over_dx=2**0.5 / 2 * (1 + 1e-9))\n"
+                 "    raise SystemExit('not refused')\n"
+                 "except CaseError:\n"
+                 "    pass")
+    assert "numba" in loaded_after(statement)
 
 
 @pytest.mark.slow

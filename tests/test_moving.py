@@ -10,7 +10,8 @@ from scipy.spatial import cKDTree
 
 from sphstudy.motion.heat import FlowHeat, MovingHeat, RHS, ShearedRowsHeat, SingularMoments
 from sphstudy.motion.neighbour_lists import DEFAULT_SKIN, periodic_pairs, VerletList
-from sphstudy.sph.kernels import KERNELS, kernel_arrays, KERNEL_FLAGS, SUPPORT_FACTORS
+from sphstudy.sph.compiled_kernels import kernel_arrays
+from sphstudy.sph.kernels import KERNELS, KERNEL_FLAGS, SUPPORT_FACTORS
 from sphstudy.scenes.couette import channel_particles
 
 H, N_ROWS, GAMMA, H_OVER_DX, ALPHA = 5.0, 21, 0.8, 1.25, 1.3

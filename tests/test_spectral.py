@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from sphstudy.methods import spectral as sp
+from sphstudy.methods import spectral_rules as rules
 
 L, U0, ALPHA, SIGMA0, C0X, C0Y = 20.0, 1.0, 0.02, 1.5, 5.0, 7.5  # small, well resolved at N = 128
 K0 = 2.0 * math.pi / L
@@ -162,8 +163,8 @@ def test_default_step_is_stable_accurate_and_divides_the_outputs():
     """step_rule's dt is within CFL / (sqrt(2) U0 k_max), it and 2 dt divide every output time, the
     solution at it is within 1e-7 of the one at dt / 2; a dt that does not divide is refused."""
     times = [0.75, 2.0, 4.5]
-    dt = sp.step_rule(L, U0, 64, times)
-    assert dt <= sp.CFL / (math.sqrt(2.0) * U0 * K0 * 31) * (1 + 1e-12)
+    dt = rules.step_rule(L, U0, 64, times)
+    assert dt <= rules.CFL / (math.sqrt(2.0) * U0 * K0 * 31) * (1 + 1e-12)
     for step in (dt, 2 * dt):  # 2 dt: converged_error's
         assert np.allclose(np.array(times) / step, np.rint(np.array(times) / step), rtol=0, atol=1e-9)
     x, y = random_points(200)
@@ -178,7 +179,7 @@ def test_advective_limit_is_stable():
     """Without diffusion the truncated advection is skew-adjoint: at dt = advective_limit RK4 keeps
     the field's energy (sum of |C|^2 over both half-planes) from growing over 400 steps."""
     N = 32
-    dt = sp.advective_limit(L, U0, N)
+    dt = rules.advective_limit(L, U0, N)
     solution = sp.solve(L, U0, 0.0, SIGMA0, C0X, C0Y, N, [100 * dt, 400 * dt], dt)
     weight = np.where(np.arange(N // 2 + 1) > 0, 2.0, 1.0)
     start = sp.initial_coefficients(L, SIGMA0, C0X, C0Y, N)
@@ -264,20 +265,20 @@ def test_converged_error_halves_dt_when_doubling_does_not_divide():
 def test_resolution_reproduces_the_prototype():
     """The prototype's converged references: Pe 1000 (alpha 1e-3) to 20 s needs N = 1024, Pe 1e4 to
     10 s N = 2048; N is a power of two >= 64, and the filaments thin to the Batchelor scale."""
-    assert sp.resolution(20.0, 1.0, 1e-3, 1.0, 20.0)[0] == 1024
-    assert sp.resolution(20.0, 1.0, 1e-4, 1.0, 10.0)[0] == 2048
-    N, dt = sp.resolution(20.0, 1.0, 1.0, 1.0, 1.0)
-    assert N == sp.SMALLEST_N and dt == sp.step_rule(20.0, 1.0, N, [1.0])
+    assert rules.resolution(20.0, 1.0, 1e-3, 1.0, 20.0)[0] == 1024
+    assert rules.resolution(20.0, 1.0, 1e-4, 1.0, 10.0)[0] == 2048
+    N, dt = rules.resolution(20.0, 1.0, 1.0, 1.0, 1.0)
+    assert N == rules.SMALLEST_N and dt == rules.step_rule(20.0, 1.0, N, [1.0])
     batchelor = math.sqrt(1e-4 / (1.0 * 2.0 * math.pi / 20.0))
-    assert sp.filament_width(200.0, 20.0, 1.0, 1e-4, 1.0) == pytest.approx(batchelor, rel=1e-12)
+    assert rules.filament_width(200.0, 20.0, 1.0, 1e-4, 1.0) == pytest.approx(batchelor, rel=1e-12)
 
 
 def test_refusal_at_planning():
     """A case whose N exceeds MAX_N, or whose memory exceeds the machine's, is refused with a
     reason; the defaults at Pe 1000 fit."""
-    assert sp.refusal(20.0, 1.0, 1e-3, 1.0, 20.0, 3) is None
-    assert "MAX_N" in sp.refusal(20.0, 1.0, 1e-5, 1.0, 20.0, 3)
-    assert "GB" in sp.refusal(20.0, 1.0, 1e-3, 1.0, 20.0, 3, memory=1e6)
+    assert rules.refusal(20.0, 1.0, 1e-3, 1.0, 20.0, 3) is None
+    assert "MAX_N" in rules.refusal(20.0, 1.0, 1e-5, 1.0, 20.0, 3)
+    assert "GB" in rules.refusal(20.0, 1.0, 1e-3, 1.0, 20.0, 3, memory=1e6)
 
 
 def test_memory_estimate_bounds_a_reference_and_its_error_estimate():
@@ -291,4 +292,4 @@ def test_memory_estimate_bounds_a_reference_and_its_error_estimate():
         peak = tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()
-    assert 2 * solution.coefficients.nbytes < peak <= sp.memory_bytes(256, 2)
+    assert 2 * solution.coefficients.nbytes < peak <= rules.memory_bytes(256, 2)

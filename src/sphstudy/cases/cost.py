@@ -16,7 +16,7 @@ from ..motion import grid_schemes
 from ..common.workers import physical_memory
 from ..common.parameters import CaseError, setting
 from ..stepping.integrators import INTEGRATORS
-from ..methods import spectral
+from ..methods import spectral_rules
 from ..methods.spatial import METHODS
 from ..scenes import SCENES
 from ..stepping.timestep import MAX_STRAIN_PER_STEP
@@ -104,7 +104,7 @@ def rule_step(case):
     comoving = grid and case.advection == "comoving"
     eulerian = (grid and not comoving) or box
     if box and case.method == "spectral":
-        limit = spectral.advective_limit(scene.box(case), scene.speed(case), case.n)
+        limit = spectral_rules.advective_limit(scene.box(case), scene.speed(case), case.n)
         step = fraction * limit if math.isfinite(limit) else case.output_step_unit
     elif box:
         speed = scene.speed(case)

@@ -18,7 +18,7 @@ from pathlib import Path
 import numba
 from numba.core import caching
 
-JITTED_MODULES = ("sph/kernels.py", "sph/consistent.py", "sph/neighbours.py", "sph/spmv.py", "stepping/loops.py", "motion/advection.py", "motion/flows.py", "motion/neighbour_lists.py", "motion/heat.py", "motion/remedies.py", "methods/spectral.py")
+JITTED_MODULES = ("sph/compiled_kernels.py", "sph/moment_cholesky.py", "sph/neighbours.py", "sph/spmv.py", "stepping/loops.py", "motion/advection.py", "motion/flows.py", "motion/neighbour_lists.py", "motion/heat.py", "motion/remedies.py", "methods/spectral.py")
 
 
 def cache_dir(package=Path(__file__).parents[1]):

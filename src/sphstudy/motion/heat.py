@@ -14,10 +14,10 @@ moved. Two scenes use it:
   (``taylor_green``), their positions integrated with the temperatures (``FlowHeat``: the state is
   [T, x, y]), the list rebuilt when a particle has moved far enough (``DisplacementList``).
 
-The kernels are ``sph.kernels``' compiled ones (``KERNEL_FLAGS``), a moment matrix is singular by
-``sph.consistent``'s one criterion (``scaled_cholesky``). The right-hand sides skip pairs at r >= the
-kernel's support exactly (they contribute nothing), so a list may hold pairs farther apart (the
-skin). Held particles are passed through the full temperature array: T has one entry per particle,
+The kernels are ``sph.compiled_kernels`` (by ``KERNEL_FLAGS``), a moment matrix is singular by
+``sph.moment_cholesky``'s one criterion (``scaled_cholesky``). The right-hand sides skip pairs at
+r >= the kernel's support exactly (they contribute nothing), so a list may hold pairs farther apart
+(the skin). Held particles are passed through the full temperature array: T has one entry per particle,
 the held ones at their held value; ``evolving`` (index array) maps the slot k of ``out`` to particle
 evolving[k], and only those slots are written.
 """
@@ -27,8 +27,9 @@ import numpy as np
 from numba import njit
 
 from ..common import jit_cache  # noqa: F401  (first: sets numba's cache folder before any @njit)
-from ..sph.consistent import scaled_cholesky
-from ..sph.kernels import SUPPORT_FACTORS, flag_of, kernel_norm, shape_of, slope_of
+from ..sph.compiled_kernels import kernel_norm, shape_of, slope_of
+from ..sph.kernels import SUPPORT_FACTORS, flag_of
+from ..sph.moment_cholesky import scaled_cholesky
 from .flows import _nearest, taylor_green, wrap_into
 from .neighbour_lists import DisplacementList, VerletList
 

@@ -63,7 +63,8 @@ import numpy as np
 from numba import njit
 
 from ..common import jit_cache  # noqa: F401  (first: sets numba's cache folder before any @njit)
-from ..sph.kernels import SUPPORT_FACTORS, kernel_norm, slope_of
+from ..sph.compiled_kernels import kernel_norm, slope_of
+from ..sph.kernels import SUPPORT_FACTORS
 from .flows import _nearest, _wrapped
 from .heat import _offset
 

@@ -34,7 +34,7 @@ import scipy.linalg
 from ..motion import advection, disorder, flows, grid_schemes, heat, neighbour_lists, remedies
 from ..stepping import nonsymmetric
 from . import reference
-from ..methods import spectral, stability
+from ..methods import spectral, spectral_rules, stability
 from ..stepping.integrators import INTEGRATORS
 from ..stepping.loops import Integration
 from ..stepping.runge_kutta import runge_kutta
@@ -492,7 +492,7 @@ class BoxSpectral(BoxLattice):
         self.monotone = False
         self.arguments = scene.spectral_arguments(case)
         self.held = scene.held_temperature(case)
-        self.limits = _dt_limits({"cfl": spectral.advective_limit(self.L, scene.speed(case), self.n)})
+        self.limits = _dt_limits({"cfl": spectral_rules.advective_limit(self.L, scene.speed(case), self.n)})
         self.accuracy = {}
         self.counts = {"n_particles": self.n**2, "n_interior": self.n**2, "n_ghosts": 0,
                       "neighbours_min": np.nan, "neighbours_max": np.nan, "neighbours_mean": np.nan,

@@ -3,13 +3,17 @@ spectral solution (``spectral``) per physical case, shared by every method, n an
 solves the same physics, summed at each unknown's own position.
 
 A reference is named by the spectral case at its resolution (``reference_case``: the case's
-physics, method spectral, n = the N of ``spectral.resolution``), so its name says what it is and
+physics, method spectral, n = the N of ``spectral_rules.resolution``), so its name says what it is and
 reads back as a Case. It is computed once and kept as a sealed netCDF file ``<name>.nc`` in the
 folder ``SPHSTUDY_REFERENCES`` names (the workflow's ``reference`` rule writes it there before
 the cases that need it run); without that folder it is computed in the process and kept for the
 process' life. Its file holds the coefficients at the output times and the estimates of its own
 error (``spectral.converged_error`` at ESTIMATE_POINTS random points: N against N/2, dt against
 2 dt), which every case measured against it records.
+
+Naming a reference and estimating its cost (a study's planning) take plain rules
+(``spectral_rules``); the functions that solve, evaluate, write and read one import the compiled
+``spectral`` themselves, so the Snakefile reads this module without numba.
 """
 import functools
 import os
@@ -17,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..methods import spectral
+from ..methods import spectral_rules
 from ..cases.names import case_from_name
 from ..files.netcdf import CHECKSUM, CaseData, verify, write_case
 from .outcome import provenance
@@ -32,11 +36,11 @@ ESTIMATE_SEED = 20261221
 
 def reference_case(case):
     """The spectral case whose solution is ``case``'s reference: its physics (the scene's
-    ``physics`` parameters, alpha and the output times) at the resolution ``spectral.resolution``
+    ``physics`` parameters, alpha and the output times) at the resolution ``spectral_rules.resolution``
     gives."""
     scene = SCENES[case.scene]
     L, U0, alpha, sigma0, _, _ = scene.spectral_arguments(case)
-    N, _ = spectral.resolution(L, U0, alpha, sigma0, case.t_end)
+    N, _ = spectral_rules.resolution(L, U0, alpha, sigma0, case.t_end)
     return type(case)(scene=case.scene, method="spectral", n=N, alpha=case.alpha, t_end=case.t_end,
                       times=case.times, allow_large=True,
                       **{name: getattr(case, name) for name in scene.physics})
@@ -47,7 +51,7 @@ def estimated_seconds(name):
     coarser solves of its error estimate."""
     case = case_from_name(name, allow_large=True)
     L, U0, *_ = SCENES[case.scene].spectral_arguments(case)
-    return 1.75 * spectral.estimated_seconds(L, U0, case.n, case.t_end)
+    return 1.75 * spectral_rules.estimated_seconds(L, U0, case.n, case.t_end)
 
 
 def folder():
@@ -67,6 +71,7 @@ class Reference:
 
     def at(self, k, x, y):
         """The unit spot's reference value at output k at the points (x, y) (cm)."""
+        from ..methods import spectral
         return spectral.evaluate(self.solution, k, x, y)
 
     def attributes(self):
@@ -78,6 +83,7 @@ class Reference:
 
 def compute(case):
     """The Reference of ``case`` (a ``reference_case``), solved and its error estimated."""
+    from ..methods import spectral
     arguments = SCENES[case.scene].spectral_arguments(case)
     solution = spectral.solve(*arguments, case.n, case.times)
     points = np.random.default_rng(ESTIMATE_SEED).uniform(0.0, arguments[0], size=(2, ESTIMATE_POINTS))
@@ -88,6 +94,7 @@ def compute(case):
 def to_data(reference):
     """The file content (``io.CaseData``) of a reference: its coefficients (real and imaginary
     parts, rfft2 layout of ``spectral``) at the output times, its parameters and estimates."""
+    from ..methods import spectral
     s = reference.solution
     dims = ("time", "m", "q")
     coefficients = s.coefficients
@@ -107,6 +114,8 @@ def to_data(reference):
 def read(path):
     """The Reference in the sealed file ``path`` (``io.verify`` first)."""
     import netCDF4
+
+    from ..methods import spectral
 
     verify(path)
     with netCDF4.Dataset(path) as nc:

@@ -5,7 +5,6 @@ import numpy as np
 
 from ..stepping.integrators import INTEGRATORS
 from ..sph.laplacians import CONSERVATIVE
-from ..sph.neighbours import pairs_within
 from ..common.parameters import CaseError, Number, declare, setting
 from ..sph.particles import lattice, wall_images
 from ..stepping.timestep import default_times
@@ -142,7 +141,9 @@ class Rectangle(Scene):
     def fd(self, case):
         """(lattice, ghosts, pairs) of five-point FD: the lattice (FD takes no jitter), the images a
         free wall's particles need for their outer neighbour (the ghost-node rule of each wall), the
-        pairs K = -alpha / dx^2 to each of the four neighbours (second order)."""
+        pairs K = -alpha / dx^2 to each of the four neighbours (second order). The neighbour search,
+        compiled with numba, is imported here: planning reads the scenes without it."""
+        from ..sph.neighbours import pairs_within
         lat = self.particles(case)
         reach = FIVE_POINT_REACH * lat.dx
         ghosts = wall_images(lat, reach, self.walls(case), five_point=True)

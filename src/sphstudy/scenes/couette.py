@@ -18,7 +18,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import couette_exact
-from ..motion.flows import ShearMotion
 from ..sph.kernels import KERNELS
 from ..common.parameters import CaseError, Number, declare
 from .base import Motion, Scene, check_lattice_start, check_moving_integrator
@@ -39,7 +38,7 @@ class ChannelParticles:
     held; m rows outside each plate (enough for a full kernel support) are held too and move rigidly
     with their plate; rows 1 .. n - 2 evolve and move with the flow, exactly."""
 
-    motion: ShearMotion
+    motion: object  # a motion.flows.ShearMotion
     n: int
     nx: int
     dx: float
@@ -65,7 +64,9 @@ class ChannelParticles:
 def channel_particles(gap, Lx, n, gamma, reach):
     """The particles of a channel of width ``gap`` and period ``Lx`` (cm), n rows wall to wall
     (dx = gap / (n - 1); Lx must be a whole number of dx), shear rate gamma (s^-1), with
-    ceil(reach / dx) held rows outside each plate (reach 0: none)."""
+    ceil(reach / dx) held rows outside each plate (reach 0: none). Their motion, compiled with
+    numba, is imported here: planning reads the scene without it."""
+    from ..motion.flows import ShearMotion
     dx = gap / (n - 1)
     nx = int(round(Lx / dx))
     if nx < 1 or abs(nx * dx - Lx) > 1e-9 * Lx:

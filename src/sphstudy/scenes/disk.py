@@ -27,9 +27,11 @@ Two particle sets, because the methods need different things (docs/method.md, "T
   particles on the circle held at Tb.
 - ``disk_grid`` (finite differences): every grid site strictly inside the circle, no wall
   particles; the circle enters through the Shortley-Weller arms (``shortley_weller_pairs``).
+
+scipy's Bessel functions are imported by the functions that evaluate them: a study's planning
+reads the scene without scipy.
 """
 import numpy as np
-from scipy.special import j0, j1
 
 from . import analytic
 from ..sph.kernels import KERNELS
@@ -235,6 +237,7 @@ def bessel_j0_zeros(count):
 
     Vectorised, so millions of zeros cost a fraction of a second (scipy's jn_zeros is slower there).
     """
+    from scipy.special import j0, j1
     b = np.pi * (np.arange(1, int(count) + 1) - 0.25)
     z = b + 1.0 / (8 * b) - 124.0 / (3 * (8 * b) ** 3) + 120928.0 / (15 * (8 * b) ** 5)
     eps = np.finfo(float).eps
@@ -261,6 +264,7 @@ def disk_shortest_time(R, alpha):
 
 def _mode(lam, s):
     """The Fourier-Bessel modes J0(lambda_n r / R) at s = r / R, shape (lam.size, *s.shape)."""
+    from scipy.special import j0
     return j0(np.multiply.outer(lam, s))
 
 
@@ -270,6 +274,7 @@ def disk_temperature(x, y, t, cx, cy, R, alpha, Ti, Tb):
     Points with r <= R are summed (r = R gives Tb to round-off); points outside the disk get Tb.
     At t = 0 the initial value is returned: Ti for r < R, Tb for r >= R.
     """
+    from scipy.special import j1
     r = np.hypot(np.asarray(x, dtype=float) - cx, np.asarray(y, dtype=float) - cy)
     analytic.check_time(t)
     if t == 0:

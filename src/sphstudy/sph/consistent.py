@@ -16,22 +16,9 @@ expansion has no remainder, so the Laplacian is exact whatever the layout of the
 constants, hence of ``operator.fold``'s pair form K_ij = -alpha a_ij, but K_ij != K_ji: the
 operator is not symmetric and some a_ij are negative (docs/consistent.md).
 """
-import math
-
 import numpy as np
-from numba import njit
 
-from ..common import jit_cache  # noqa: F401  (first: sets numba's cache folder before any @njit)
 from ..common.parameters import CaseError
-
-# The one singularity criterion of a moment matrix, for the fixed operator (``conditioned``) and
-# the moving particles' compiled solve alike (``scaled_cholesky``): some squared pivot of its
-# Cholesky factorisation is not above this times its largest diagonal entry. Each squared pivot is
-# at least the smallest eigenvalue and the largest diagonal entry at most the largest, so this
-# refuses a matrix whose neighbours are too few or too nearly on one conic through the particle to
-# fix five derivatives (h/dx <= 1/sqrt(2) on a lattice), and a moment that is merely tiny (the
-# diagonal neighbours just inside the support), which a Jacobi-scaled test alone would pass.
-SMALLEST_PIVOT = 1e-10
 
 
 def basis(xi_x, xi_y):
@@ -61,47 +48,12 @@ def fits_on_lattice(kernel, h_over_dx):
 
 
 def conditioned(M):
-    """For each moment matrix of ``M`` (count, 5, 5), whether it passes ``scaled_cholesky``: its
-    neighbours fix the five derivatives."""
-    return _each_factorable(np.ascontiguousarray(M, dtype=float))
-
-
-@njit(cache=True)
-def _each_factorable(M):
-    ok = np.empty(M.shape[0], np.bool_)
-    L = np.empty((5, 5))
-    s = np.empty(5)
-    for q in range(M.shape[0]):
-        L[:, :] = M[q]
-        ok[q] = scaled_cholesky(L, s)
-    return ok
-
-
-@njit(cache=True, inline="always")
-def scaled_cholesky(L, s):
-    """Whether the symmetric 5 x 5 matrix M, its lower triangle in ``L``, is regular by the one
-    criterion (``SMALLEST_PIVOT``); in place: s = 1 / sqrt(diag M), L = the lower Cholesky factor
-    of S M S (S = diag s), the factorisation the moving particles' solve goes on with. M's own
-    squared pivots are S M S's times M's diagonal entries. False at once for a diagonal entry not
-    positive (a zero moment: collinear neighbours) or a pivot too small (L and s then unfinished)."""
-    largest = 0.0
-    for a in range(5):
-        if not L[a, a] > 0.0:
-            return False
-        s[a] = 1.0 / math.sqrt(L[a, a])
-        largest = max(largest, L[a, a])
-    for a in range(5):
-        for b in range(a + 1):
-            v = L[a, b] * s[a] * s[b]
-            for c in range(b):
-                v -= L[a, c] * L[b, c]
-            if a == b:
-                if not v * L[a, a] > SMALLEST_PIVOT * largest:  # L[a, a]: still M's entry
-                    return False
-                L[a, a] = math.sqrt(v)
-            else:
-                L[a, b] = v / L[b, b]
-    return True
+    """For each moment matrix of ``M`` (count, 5, 5), whether it passes the one test of the moving
+    particles' solve too (``moment_cholesky.scaled_cholesky``): its neighbours fix the five
+    derivatives. That module, with numba, is imported here: every case's checks import this one,
+    and only a consistent case's call it."""
+    from .moment_cholesky import each_factorable
+    return each_factorable(np.ascontiguousarray(M, dtype=float))
 
 
 def pair_weights(qi, rx, ry, r, kernel, h, volume, alpha):
