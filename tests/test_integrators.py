@@ -149,11 +149,19 @@ def test_cost_model_counts_right_hand_sides_per_step():
 
 
 def test_every_jitted_module_keys_the_numba_cache():
-    """jit_cache.JITTED_MODULES is exactly the package's modules that compile with numba."""
+    """jit_cache.JITTED_MODULES is exactly the package's modules that compile with numba and the
+    package modules they import (numba freezes their constants into the compiled code)."""
+    from test_imports import MODULES, imported
+
     package = Path(sphstudy.__file__).parent
-    jitted = {path.relative_to(package).as_posix() for path in package.rglob("*.py")
-              if re.search(r"^@njit", path.read_text(), re.M)}
-    assert set(JITTED_MODULES) == jitted
+
+    def path_of(module):
+        path = package.joinpath(*module.split(".")[1:])
+        return (path / "__init__.py") if path.is_dir() else path.with_suffix(".py")
+
+    jitted = {module for module in MODULES if re.search(r"^@njit", path_of(module).read_text(), re.M)}
+    sources = jitted.union(*(imported(module) for module in jitted))
+    assert set(JITTED_MODULES) == {path_of(module).relative_to(package).as_posix() for module in sources}
 
 
 # --- runge_kutta: a right-hand side that depends on time -------------------------------------------
