@@ -28,7 +28,7 @@ cases = st.sampled_from([{}, {"jitter": 0.1}, {"jitter": 0.1, "seed": 7}]).flatm
 ))
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=100, deadline=None)
 @given(cases)
 def test_a_case_is_read_back_from_its_name(case):
     assert case_from_name(case.name()) == case

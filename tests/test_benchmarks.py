@@ -58,6 +58,7 @@ RUNS = [
     pytest.param("threads", [], {"threads.md": 2}, marks=[pytest.mark.slow, pytest.mark.process], id="threads"),
     pytest.param("study_wall", [], {"study_wall.md": 6 + 1}, marks=[pytest.mark.slow, pytest.mark.process],
                  id="study_wall"),
+    pytest.param("test_tiers", [], {"test_tiers.md": 2}, marks=pytest.mark.process, id="test_tiers"),
 ]
 
 

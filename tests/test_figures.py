@@ -132,7 +132,8 @@ def test_timing_takes_the_whole_case_time_from_the_table(seconds):
     assert set(frame.case_seconds[frame.source != MEASURED]) == {31.82, 23.53, 87.0}
 
 
-@pytest.mark.parametrize("scene, ghosts", [("convective_plate", "[true]"), ("disk", "[false, true]")])
+@pytest.mark.parametrize("scene, ghosts", [("convective_plate", "[true]"),
+                                           pytest.param("disk", "[false, true]", marks=pytest.mark.slow)])
 def test_each_scene_runs_through_the_table_and_figures(tmp_path, scene, ghosts):
     """A tiny grid on each new scene: its case files make a table and the paper's figures; a ghost
     axis of one value leaves the contours' other panels named, not a failure. The disk's fields are

@@ -51,7 +51,8 @@ def test_the_table_of_one_case_is_a_study_table(tmp_path):
 
 @pytest.mark.parametrize("fixed, status", [
     ({"dt": 1.0, "t_end": 2.0, "times": [1.0, 2.0]}, "refused"),  # above the Euler limit
-    ({"dt": 1.0, "t_end": 20.0, "times": [10.0, 20.0], "allow_unstable": True}, "unstable"),
+    pytest.param({"dt": 1.0, "t_end": 20.0, "times": [10.0, 20.0], "allow_unstable": True}, "unstable",
+                 marks=pytest.mark.slow),  # 20 s of stepping: the refused study keeps the quick tier's
 ])
 def test_a_study_of_only_failed_cases_draws_what_it_can_and_says_what_it_cannot(tmp_path, fixed, status):
     config = {"name": status, "grid": {"n": [11], "h_over_dx": [1.0, 1.3], "ghost": [False, True]},
