@@ -267,7 +267,7 @@ def frozen_limit(scene, kernel, laplacian, h_over_dx, ghost, integrator, sheared
     them, on a periodic patch of the channel of scene ``scene`` (its name) with dx = 1 and alpha = 1
     (so in units of dx^2 / alpha; the module doc): every eigenvalue of each, from a dense solver."""
     support = KERNELS[kernel].support(h_over_dx)
-    columns = max(PATCH_COLUMNS, math.ceil(3.0 * (1.0 + neighbour_lists.DEFAULT_SKIN) * support) + 1)
+    columns = max(PATCH_COLUMNS, math.ceil(3.0 * support) + 1)  # 3 supports across: the periodic search
     patch = SCENES[scene].patch(PATCH_ROWS, columns, support if ghost else 0.0)
     return min(explicit_limit(integrator, operator(patch, strain, laplacian, kernel, h_over_dx, 1.0))
                for strain in (STABILITY_STRAINS if sheared else [0.0]))
