@@ -114,6 +114,7 @@ def main(argv=None):
     with xr.open_dataset(args.table / "errors.nc") as table:
         study_commit = table.attrs.get("sphstudy_commit", "mixed")
     final = runs[(runs.time == 8.0) & (runs.status == "completed")]
+    final = final.fillna({"h_blend": 0.0})  # a constant h has no blend (absent in its rows): one line
     found, grid = searches(final)
     refined = pd.DataFrame(Parallel(n_jobs=jobs)(delayed(refine)(search, xtol) for search in found))
     runs_per_line = refined.groupby(LINE).runs.sum().rename("runs")
