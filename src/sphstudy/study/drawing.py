@@ -44,6 +44,8 @@ ISOTHERMS = np.arange(10.0, 100.0, 10.0)  # degree_Celsius
 SYMLOG_LINEAR = 1.0
 NEAR_OPTIMUM = 0.1
 DPI = 130
+# Characters of a 10 pt title that fit in an inch of figure width: titles wrap to the figure.
+TITLE_CHARACTERS_PER_INCH = 14
 # speed_vs_error labels at most this many points (of the Pareto front) by their h/dx.
 MAX_LABELS = 30
 # Fig. 3's zero crossings refined by root finding: stars with a black edge, apart from the data's dots.
@@ -436,6 +438,7 @@ def error_vs_peclet(table, paths):
                              sharey=True, squeeze=False)
     flowing = frame[frame.peclet > 0]
     left = flowing.peclet.min() / 4 if len(flowing) else 1.0  # where Pe = 0 is drawn
+    still_drawn = (frame.peclet == 0).any()
     # At Pe = 0 the schemes' errors may coincide: each is drawn a little apart (in log x).
     apart = {scheme: 1.1 ** (k - (len(styles) - 1) / 2) for k, scheme in enumerate(styles)}
     for ax, n in zip(axes[0], ns):
@@ -447,7 +450,8 @@ def error_vs_peclet(table, paths):
             still = rows[rows.peclet == 0]
             ax.plot(np.full(len(still), left * apart[scheme]), still.max_abs_error, marker=marker, ms=5,
                     ls="none", color=colour, mfc="none")
-        ax.axvline(left * 2.5, color="0.6", lw=0.6, ls=":")
+        if still_drawn:
+            ax.axvline(left * 2.5, color="0.6", lw=0.6, ls=":")
         _log_scale(ax, "x")
         _log_scale(ax, "y")
         ax.set_title(f"n = {n}", fontsize=9)
@@ -456,8 +460,9 @@ def error_vs_peclet(table, paths):
     axes[0][0].set_ylabel("max |error| at t_end [% of Ti - Tb]")
     handles, labels = axes[0][0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside lower center", ncols=4, fontsize=8)
-    fig.suptitle(f"{scene.title}: error against the Peclet number at t_end "
-                 "(left of the dotted line: Pe = 0, no flow, the schemes drawn side by side)", fontsize=10)
+    title = f"{scene.title}: error against the Peclet number at t_end" + (
+        " (left of the dotted line: Pe = 0, no flow, the schemes drawn side by side)" if still_drawn else "")
+    fig.suptitle("\n".join(textwrap.wrap(title, TITLE_CHARACTERS_PER_INCH * 4 * len(ns))), fontsize=10)
     _save(fig, paths[1])
 
 
@@ -696,7 +701,7 @@ def moving_speed_vs_error(table, paths):
                                         ms=math.sqrt(size), label=f"n = {n}") for n, size in sizes.items()
                 if n in set(frame.n)]
     handles.append(matplotlib.lines.Line2D([], [], color="k", alpha=0.6, label="Pareto front of the panel"))
-    fig.legend(handles=handles, loc="outside right upper", fontsize=8)
+    fig.legend(handles=handles, loc="outside lower center", ncols=4, fontsize=8)
     fig.suptitle(f"{_scene(table).title}: cost against accuracy, one problem (Pe) a panel", fontsize=10)
     _save(fig, paths[1])
 
