@@ -215,10 +215,11 @@ def test_tiny_study_end_to_end(tmp_path):
     report = snakemake(tmp_path, "--configfile", "tiny.yaml", "--report", "results/report.html")
     assert "ERROR/" not in report.stdout + report.stderr
     html = (tmp_path / "results" / "report.html").read_text()
-    made = load_study(tmp_path / "tiny.yaml").figures
-    for caption in ("workflow", "errors", "optimum", *made):
-        opening = (ROOT / "report" / f"{caption}.rst").read_text().splitlines()[0][:40]
-        assert opening in html, caption
+    study = load_study(tmp_path / "tiny.yaml")
+    scenes = {case.scene for case in study.cases}
+    for name in ("workflow", "errors", "optimum", *study.figures):  # each with its scene's caption
+        opening = (ROOT / figures.caption(name, scenes, ROOT)).read_text().splitlines()[0][:40]
+        assert opening in html, name
 
     # Regrouping the batches reruns nothing: membership is in no job's command, params or inputs.
     assert "Nothing to be done" in snakemake(tmp_path, "-n", "--configfile", "tiny.yaml").stdout
