@@ -1,1 +1,1 @@
-"""Case files: atomic, sealed netCDF."""
+"""Files: atomic, sealed netCDF case files, the checks of output paths, a case file's summary."""

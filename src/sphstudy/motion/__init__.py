@@ -1,1 +1,2 @@
-"""Material that moves: flows, neighbour lists of moving particles, their right-hand sides and disorder; the grid schemes; remeshing and shifting."""
+"""Material that moves: flows, neighbour lists of moving particles, their right-hand sides and
+disorder; the grid schemes; remeshing and shifting."""

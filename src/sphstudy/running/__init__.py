@@ -1,1 +1,2 @@
-"""Running cases: one case to its file content (fixed and moving), what every run attaches, references, batches."""
+"""Running cases: one driver over fixed and moving problems, what every run attaches,
+references, batches."""

@@ -1,1 +1,3 @@
-"""SPH itself: kernels, Laplacians (pair weights, the consistent one), the lattice and its ghost images, the neighbour search, the fast product."""
+"""SPH itself: kernels (their numpy and compiled forms), Laplacians (pair weights, the consistent
+one and its moment test), the lattice and its ghost images, the neighbour search, the fast
+product."""
