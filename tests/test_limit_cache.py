@@ -7,6 +7,7 @@ import inspect
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numba
 import pytest
@@ -95,6 +96,14 @@ def test_an_edited_package_source_misses(store, monkeypatch):
     store(*LATTICE)
     monkeypatch.setattr(jit_cache, "package_digest", lambda: "an edited source")
     assert store(*LATTICE)[1]
+
+
+def test_the_key_is_the_whole_packages_sources():
+    """The stored limits' key covers every folder of the package (the limits' code is in running/,
+    what it calls in sph/, scenes/, methods/), not only the folder of jit_cache.py."""
+    import sphstudy
+
+    assert jit_cache.package_digest() == jit_cache.package_digest.__wrapped__(Path(sphstudy.__file__).parent)
 
 
 def test_the_key_follows_every_source_file(tmp_path):

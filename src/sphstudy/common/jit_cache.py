@@ -83,7 +83,7 @@ def recovering(function):
 
 
 @functools.cache
-def package_digest(package=Path(__file__).parent):
+def package_digest(package=Path(__file__).parents[1]):
     """sha256 (hex) of every Python source of the package: any edit changes it."""
     sources = []
     for folder, subfolders, names in os.walk(package):
