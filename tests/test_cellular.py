@@ -17,8 +17,8 @@ from sphstudy.running import moving_solver
 from sphstudy.cases.case import Case
 from sphstudy.cli import main
 from sphstudy.running.outcome import RunFailure
+from sphstudy.running.solver import solve
 from sphstudy.common.parameters import CaseError
-from sphstudy.common.progress import Progress
 from sphstudy.scenes import SCENES
 
 CELLULAR = SCENES["cellular"]
@@ -115,7 +115,7 @@ def test_sph_converges_to_the_diffusing_spot_without_flow():
     for n in (32, 64):
         case = Case(scene="cellular", n=n, L=8.0, c0x=4.0, c0y=4.0, U0=0.0, alpha=0.05, t_end=1.0,
                     times=(1.0,), h_over_dx=1.25)
-        data = moving_solver.solve(case, Progress())
+        data = solve(case)
         x, y = data.coords["x_position"][1][0], data.coords["y_position"][1][0]
         sigma2 = case.sigma0**2 + 2.0 * case.alpha * case.t_end
         exact = case.Tb + (case.Ti - case.Tb) * case.sigma0**2 / sigma2 * CELLULAR.spot(case, x, y, sigma2)
@@ -127,7 +127,7 @@ def test_sph_converges_to_the_diffusing_spot_without_flow():
 def test_every_stored_field_is_computed():
     """The fields hold a value at every site (each particle at the site it started from), the
     positions where the particles are, the disorder measures at every output time."""
-    data = moving_solver.solve(small(U0=1.0), Progress())
+    data = solve(small(U0=1.0))
     for name in ("T", "T_exact", "error"):
         assert np.isfinite(data.data_vars[name][1]).all()
     x = data.coords["x_position"][1]
@@ -142,7 +142,7 @@ def test_the_consistent_laplacian_on_disordered_particles_fails_with_a_record():
     case = Case(scene="cellular", n=32, L=10.0, c0x=2.5, c0y=3.75, sigma0=0.5, laplacian="consistent",
                 alpha=0.001, t_end=10.0, times=(10.0,))
     with pytest.raises(RunFailure) as failure:
-        moving_solver.solve(case, Progress())
+        solve(case)
     record = failure.value.record.attrs
     assert record["status"] == "unstable" and 0.0 < record["failed_time"] < 10.0
     assert "singular" in record["reason"]
@@ -154,15 +154,15 @@ def test_dt_accurate_keeps_the_time_error_below_a_hundredth_of_the_space_error()
     of the halvings that is."""
     case = Case(scene="couette", n=41, alpha=0.001, t_end=2.0, times=(1.0, 2.0), integrator="rk4",
                 h_over_dx=1.25, dt="accurate")
-    data = moving_solver.solve(case, Progress())
+    data = solve(case)
     dt = data.attrs["dt_used"]
-    fine = moving_solver.solve(case.replace(dt=dt / 4), Progress())
+    fine = solve(case.replace(dt=dt / 4))
     amplitude = case.Ti - case.Tb
     time_error = np.nanmax(np.abs(data.data_vars["T"][1] - fine.data_vars["T"][1]), axis=(1, 2)) / amplitude
     space_error = data.data_vars["max_abs_error"][1] / 100.0
     assert np.all(time_error <= moving_solver.TIME_ERROR_FRACTION * space_error * 1.1)
     if dt < case.output_step_unit:  # twice the step fails the criterion (the search did not stop early)
-        coarse = moving_solver.solve(case.replace(dt=2 * dt), Progress())
+        coarse = solve(case.replace(dt=2 * dt))
         coarse_error = np.nanmax(np.abs(coarse.data_vars["T"][1] - fine.data_vars["T"][1]), axis=(1, 2)) / amplitude
         assert np.any(coarse_error > 0.5 * moving_solver.TIME_ERROR_FRACTION * space_error)
 
@@ -173,7 +173,7 @@ def test_a_moving_run_above_its_limit_is_held_to_the_tight_band():
     case = Case(scene="couette", n=41, t_end=1.0, times=(0.5, 1.0), integrator="rk4", c0y=0.0, dt=0.5,
                 alpha=1.0, h_over_dx=1.28, allow_unstable=True, laplacian="consistent")
     with pytest.raises(RunFailure) as failure:
-        moving_solver.solve(case, Progress())
+        solve(case)
     assert failure.value.record.attrs["status"] == "unstable"
 
 
@@ -181,8 +181,8 @@ def test_moving_errors_are_in_percent_of_the_amplitude():
     """The problem is linear in Ti - Tb: a spot of amplitude 1 over 99 degC has the errors, in
     percent of Ti - Tb, of the same spot over 0 degC (not a hundredth of them, as in percent of Ti)."""
     base = {"scene": "couette", "n": 21, "alpha": 0.001, "t_end": 1.0, "integrator": "rk4", "dt": 0.05}
-    over = moving_solver.solve(Case(**base, Ti=100.0, Tb=99.0), Progress()).data_vars["max_abs_error"][1]
-    plain = moving_solver.solve(Case(**base, Ti=1.0, Tb=0.0), Progress()).data_vars["max_abs_error"][1]
+    over = solve(Case(**base, Ti=100.0, Tb=99.0)).data_vars["max_abs_error"][1]
+    plain = solve(Case(**base, Ti=1.0, Tb=0.0)).data_vars["max_abs_error"][1]
     assert over == pytest.approx(plain, rel=1e-8)
 
 
@@ -190,7 +190,7 @@ def test_the_channels_fields_hold_computed_values_or_nan():
     """At a strain where rows do not land on columns (two particles of a row nearest one column),
     the stored fields hold computed values or NaN, never uninitialised memory."""
     case = Case(scene="couette", n=31, alpha=0.001, t_end=0.5, times=(0.5,), dt="auto", integrator="rk4")
-    data = moving_solver.solve(case, Progress())
+    data = solve(case)
     exact, x = data.data_vars["T_exact"][1], data.coords["x_position"][1]
     set_ = ~np.isnan(exact)
     assert np.array_equal(set_, ~np.isnan(x)) and (~set_).any()  # some columns hold no particle

@@ -42,7 +42,7 @@ from ..files.netcdf import CaseData
 from ..common.jit_cache import stored
 from ..sph.kernels import KERNELS
 from ..methods.operators import fold, restrict
-from .driver import Refusal, drive, with_dt
+from .driver import Refusal, with_dt
 from ..sph.particles import Lattice, no_ghosts
 from ..sph.laplacians import LAPLACIANS
 from ..scenes import SCENES
@@ -60,13 +60,6 @@ PATCH_COLUMNS = 24
 # within this many halvings of the largest stable step.
 TIME_ERROR_FRACTION = 0.01
 MAX_HALVINGS = 12
-
-
-def solve(case, progress):
-    """The content (``io.CaseData``) of a moving case: its problem (``problem_kind``) run by the
-    case driver (``driver.drive``). Raises RunFailure when dt exceeds its limit (status "refused")
-    or the run leaves the band (status "unstable")."""
-    return drive(case, problem_kind(case, SCENES[case.scene]), progress)
 
 
 def _accurate(case, scene, problem, stepped, band, tolerance, progress):
