@@ -16,7 +16,7 @@ and gives what differs between methods:
 The driver writes the rest once: the memory refusal, the attributes every case carries, the dt
 rule, the refusal above the limit, the band tolerance, the warm-up (compilation is not timed), the
 progress line, the failure records (refused, unstable, a breakdown), the non-finite check and the
-timings. docs/study.md ("One driver") says how the two former drivers' differences were resolved.
+timings. docs/moving.md ("One driver") says how the two former drivers' differences were resolved.
 """
 import copy
 import math
