@@ -7,7 +7,7 @@ from sphstudy import Case, CaseError, run_case
 from sphstudy.methods import stability
 from sphstudy.stepping.integrators import INTEGRATORS
 from sphstudy.sph.consistent import conditioned, fits_on_lattice
-from sphstudy.sph.moment_cholesky import SMALLEST_PIVOT
+from sphstudy.sph.moment_cholesky import SMALLEST_PIVOT, scaled_cholesky
 from sphstudy.sph.kernels import KERNEL_FLAGS, KERNELS
 from sphstudy.motion.heat import _moment_solve, consistent_rhs
 from sphstudy.motion.neighbour_lists import periodic_pairs
@@ -258,7 +258,7 @@ def moment_matrix_with_last_pivot(pivot):
 
 
 @pytest.mark.parametrize("side", [1.0 - 1e-3, 1.0 + 1e-3])
-def test_the_fixed_and_moving_paths_call_a_moment_matrix_singular_alike(side):
+def test_the_fixed_moving_and_planning_paths_call_a_moment_matrix_singular_alike(side):
     # One criterion: before, the fixed operator tested the eigenvalue ratio (1e-10) and the moving
     # particles' solve the Jacobi-scaled pivot (1e-10), so a matrix between the two got two verdicts.
     M = moment_matrix_with_last_pivot(side * SMALLEST_PIVOT)
@@ -266,7 +266,8 @@ def test_the_fixed_and_moving_paths_call_a_moment_matrix_singular_alike(side):
     upper = M[np.triu_indices(5)][None]
     beta = np.full((1, 5), np.nan)
     moving = _moment_solve(upper, 0, np.empty((5, 5)), np.empty(5), np.empty(5), beta)
-    assert fixed == moving == (side > 1.0)
+    planning = scaled_cholesky(np.tril(M), np.empty(5))  # uncompiled, as a case's check runs it
+    assert fixed == moving == planning == (side > 1.0)
     if moving:  # and solves M beta = (0, 0, 1, 0, 1) (to the accuracy its condition allows)
         np.testing.assert_allclose(beta[0], np.linalg.solve(M, [0, 0, 1, 0, 1]), rtol=1e-3)
 

@@ -66,19 +66,23 @@ def test_planning_a_study_imports_no_numba_or_scipy(config):
     assert loaded_after(planning(config)) == []
 
 
-def test_planning_a_consistent_case_loads_only_its_moment_test():
-    """A consistent-Laplacian case's check runs the moment test (compiled) on the lattice: numba
-    loads (scipy with it), and the case is checked by it: an h/dx just above sqrt(2) / support factor
-    is refused, its diagonal neighbours' weight too small to condition the fit."""
-    statement = (planning({"name": "c", "grids": [{"laplacian": ["consistent"], "n": [21]}]}) + "\n"
+@pytest.mark.parametrize("config", [str(PARAMS / "couette.yaml"), str(PARAMS / "disk.yaml"),
+                                    {"name": "c", "grids": [{"laplacian": ["consistent"], "n": [21]}]}])
+def test_planning_a_consistent_case_runs_its_moment_test_without_numba(config):
+    """A consistent-Laplacian case's check runs the one moment test (``moment_cholesky``) on the
+    lattice, uncompiled, so its config plans without numba (before, it loaded numba and scipy), and
+    the case is still checked by it: an h/dx just above sqrt(2) / support factor is refused, its
+    diagonal neighbours' weight too small to condition the fit, and one a little above is not."""
+    statement = (planning(config) + "\n"
                  "from sphstudy.cases.case import Case\n"
                  "from sphstudy.common.parameters import CaseError\n"
+                 "Case(laplacian='consistent', h_over_dx=2**0.5 / 2 * 1.01)\n"
                  "try:\n"
                  "    Case(laplacian='consistent', h_over_dx=2**0.5 / 2 * (1 + 1e-9))\n"
                  "    raise SystemExit('not refused')\n"
                  "except CaseError:\n"
                  "    pass")
-    assert "numba" in loaded_after(statement)
+    assert loaded_after(statement) == []
 
 
 @pytest.mark.slow

@@ -20,8 +20,9 @@ from numba.core import caching
 
 # The sources of the compiled code: every module with @njit functions, and the package modules they
 # import, whose constants (kernel flags, support factors, scheme flags) numba freezes into it.
-JITTED_MODULES = ("sph/compiled_kernels.py", "sph/moment_cholesky.py", "sph/neighbours.py",
-                  "sph/spmv.py", "stepping/loops.py", "motion/advection.py", "motion/flows.py",
+JITTED_MODULES = ("sph/compiled_kernels.py", "sph/moment_cholesky.py", "sph/compiled_moments.py",
+                  "sph/neighbours.py", "sph/spmv.py", "stepping/loops.py", "motion/advection.py",
+                  "motion/flows.py",
                   "motion/neighbour_lists.py", "motion/heat.py", "motion/remedies.py",
                   "methods/spectral.py", "common/jit_cache.py", "sph/kernels.py",
                   "motion/grid_schemes.py", "methods/spectral_rules.py")

@@ -29,7 +29,7 @@ from numba import njit
 from ..common import jit_cache  # noqa: F401  (first: sets numba's cache folder before any @njit)
 from ..sph.compiled_kernels import kernel_norm, shape_of, slope_of
 from ..sph.kernels import SUPPORT_FACTORS, flag_of
-from ..sph.moment_cholesky import scaled_cholesky
+from ..sph.compiled_moments import scaled_cholesky
 from .flows import _nearest, taylor_green, wrap_into
 from .neighbour_lists import DisplacementList, VerletList
 

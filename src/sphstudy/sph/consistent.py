@@ -19,6 +19,7 @@ operator is not symmetric and some a_ij are negative (docs/consistent.md).
 import numpy as np
 
 from ..common.parameters import CaseError
+from .moment_cholesky import scaled_cholesky
 
 
 def basis(xi_x, xi_y):
@@ -44,15 +45,15 @@ def fits_on_lattice(kernel, h_over_dx):
     near = (r > 0) & (r < kernel.support_factor * h_over_dx)
     P = basis(x.ravel()[near] / h_over_dx, y.ravel()[near] / h_over_dx)
     M = moment_matrices(np.zeros(near.sum(), int), P, kernel.value(r[near], h_over_dx), 1)
-    return bool(conditioned(M)[0])
+    return scaled_cholesky(M[0].copy(), np.empty(5))  # the one test, uncompiled: one matrix
 
 
 def conditioned(M):
     """For each moment matrix of ``M`` (count, 5, 5), whether it passes the one test of the moving
     particles' solve too (``moment_cholesky.scaled_cholesky``): its neighbours fix the five
-    derivatives. That module, with numba, is imported here: every case's checks import this one,
-    and only a consistent case's call it."""
-    from .moment_cholesky import each_factorable
+    derivatives. The compiled test (``compiled_moments``, with numba) is imported here: every
+    case's checks import this module, and only a consistent case's build calls it."""
+    from .compiled_moments import each_factorable
     return each_factorable(np.ascontiguousarray(M, dtype=float))
 
 

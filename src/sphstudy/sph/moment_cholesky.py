@@ -1,39 +1,21 @@
-"""The consistent Laplacian's one test of a singular moment matrix, compiled: ``scaled_cholesky``
+"""The consistent Laplacian's one test of a singular moment matrix, in plain Python: ``scaled_cholesky``
 factorises a 5 x 5 moment matrix in place (the moving particles' solve goes on with the factor) and
-says whether it is regular; ``each_factorable`` applies it to the fixed operator's matrices
-(``consistent.conditioned``), so both paths refuse a matrix by the same criterion.
+says whether it is regular. ``compiled_moments`` compiles this same function for the fixed operator's
+matrices and the moving particles' solve; a case's planning check (``consistent.fits_on_lattice``,
+one matrix) calls it as it stands, so planning a study needs no numba.
 """
 import math
 
-import numpy as np
-from numba import njit
-
-from ..common import jit_cache  # noqa: F401  (first: sets numba's cache folder before any @njit)
-
-# The one singularity criterion of a moment matrix, for the fixed operator (``consistent.conditioned``) and
-# the moving particles' compiled solve alike (``scaled_cholesky``): some squared pivot of its
-# Cholesky factorisation is not above this times its largest diagonal entry. Each squared pivot is
-# at least the smallest eigenvalue and the largest diagonal entry at most the largest, so this
-# refuses a matrix whose neighbours are too few or too nearly on one conic through the particle to
-# fix five derivatives (h/dx <= 1/sqrt(2) on a lattice), and a moment that is merely tiny (the
-# diagonal neighbours just inside the support), which a Jacobi-scaled test alone would pass.
+# The one singularity criterion of a moment matrix, for the fixed operator (``consistent.conditioned``),
+# the planning check and the moving particles' compiled solve alike (``scaled_cholesky``): some
+# squared pivot of its Cholesky factorisation is not above this times its largest diagonal entry.
+# Each squared pivot is at least the smallest eigenvalue and the largest diagonal entry at most the
+# largest, so this refuses a matrix whose neighbours are too few or too nearly on one conic through
+# the particle to fix five derivatives (h/dx <= 1/sqrt(2) on a lattice), and a moment that is merely
+# tiny (the diagonal neighbours just inside the support), which a Jacobi-scaled test alone would pass.
 SMALLEST_PIVOT = 1e-10
 
 
-@njit(cache=True)
-def each_factorable(M):
-    """For each moment matrix of ``M`` (count, 5, 5, contiguous floats), whether it passes
-    ``scaled_cholesky`` (``consistent.conditioned``)."""
-    ok = np.empty(M.shape[0], np.bool_)
-    L = np.empty((5, 5))
-    s = np.empty(5)
-    for q in range(M.shape[0]):
-        L[:, :] = M[q]
-        ok[q] = scaled_cholesky(L, s)
-    return ok
-
-
-@njit(cache=True, inline="always")
 def scaled_cholesky(L, s):
     """Whether the symmetric 5 x 5 matrix M, its lower triangle in ``L``, is regular by the one
     criterion (``SMALLEST_PIVOT``); in place: s = 1 / sqrt(diag M), L = the lower Cholesky factor
