@@ -308,16 +308,20 @@ def _slurm_partition():
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(importlib.util.find_spec("snakemake_executor_plugin_slurm") is None
-                    or _slurm_partition() is None,
-                    reason="no SLURM answers here (.ci/slurm-node starts a single-node one)")
+@pytest.mark.skipif(importlib.util.find_spec("snakemake_executor_plugin_slurm") is None,
+                    reason="snakemake-executor-plugin-slurm is not installed")
 def test_tiny_study_through_the_slurm_profile_for_real(tmp_path):
+    # Asked here, not at collection: sinfo waits 9 s for a controller that is not there, and every
+    # collection of this file (each worker's, the quick tier's) would wait with it.
+    partition = _slurm_partition()
+    if partition is None:
+        pytest.skip("no SLURM answers here (.ci/slurm-node starts a single-node one)")
     # The profile as a user fills it in: an account (not checked without accounting) and the partition.
     profile = tmp_path / "profile"
     profile.mkdir()
     text = (ROOT / "profiles" / "slurm" / "config.yaml").read_text()
     (profile / "config.yaml").write_text(
-        text.replace("<account>", "sphstudy").replace("<partition>", _slurm_partition()))
+        text.replace("<account>", "sphstudy").replace("<partition>", partition))
     (tmp_path / "tiny.yaml").write_text(TINY)
     # squeue for job states: a single node has no accounting database for sacct.
     result = snakemake(tmp_path, "--profile", str(profile), "--configfile", "tiny.yaml", *SMALL_BATCHES,
