@@ -22,11 +22,17 @@ QUICK = ["-m", "not slow and not process"]
 TINY = ["tests/test_kernels.py"]
 
 
+# A developer's default: pytest keeps its rewritten test modules as bytecode, which
+# PYTHONDONTWRITEBYTECODE (set on some machines, this one included) forbids: every collection
+# would rewrite all of them again.
+ENVIRONMENT = {name: value for name, value in os.environ.items() if name != "PYTHONDONTWRITEBYTECODE"}
+
+
 def timed(arguments):
     """(wall seconds, pytest's last line) of ``python -m pytest -q arguments``, which must pass."""
     command = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *arguments]
     start = time.perf_counter()
-    result = subprocess.run(command, cwd=ROOT, capture_output=True, text=True)
+    result = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, env=ENVIRONMENT)
     seconds = time.perf_counter() - start
     last = (result.stdout.strip().splitlines() or [""])[-1]
     if result.returncode:
@@ -43,7 +49,7 @@ def main(argv=None):
     repeats = 1 if args.tiny else args.repeats
     commands = {"both cores (`-n 2`)": [*selection, "-n", "2"], "one process": selection}
     loads = [os.getloadavg()[0]]
-    timed(commands["one process"])  # fills numba's cache: compiling is not the tier's time
+    timed(commands["one process"])  # fills numba's cache and the bytecode: not the tier's time
     runs = {label: [] for label in commands}
     for _ in range(repeats):
         for label, arguments in commands.items():
@@ -52,7 +58,8 @@ def main(argv=None):
     loads.append(os.getloadavg()[0])
     with recorded("test_tiers", args.out_dir, __file__, argv):
         print(f"The quick tier, `python -m pytest {' '.join(repr(a) if ' ' in a else a for a in selection)}`, "
-              f"{outcome}; each command {repeats} time(s) in turn after a run that filled numba's cache; "
+              f"{outcome}; each command {repeats} time(s) in turn after a run that filled numba's cache "
+              "and pytest's bytecode (PYTHONDONTWRITEBYTECODE unset); "
               f"load average {loads[0]:.1f} before, {loads[1]:.1f} after.\n")
         print("| how | fastest wall | every run |")
         print("|---|---|---|")
