@@ -20,7 +20,8 @@ from sphstudy import Case
 from sphstudy.methods import stability
 from sphstudy.stepping.integrators import integrate, warm_up
 from sphstudy.common.provenance import git_commit, run_metadata
-from sphstudy.running.solver import build, solve
+from sphstudy.running.fixed_problem import build
+from sphstudy.running.solver import solve
 import record  # the sibling benchmarks (this folder is on sys.path when run)
 from stepping import best_of
 

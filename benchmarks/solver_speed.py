@@ -15,7 +15,7 @@ import numpy as np
 
 import sphstudy
 from sphstudy.stepping.integrators import integrate, warm_up
-from sphstudy.running.solver import build
+from sphstudy.running.fixed_problem import build
 import record  # sibling modules (this folder is on sys.path when run)
 from stepping import best_of
 

@@ -30,7 +30,7 @@ import record  # the sibling module (this folder is on sys.path when run)
 import sphstudy
 from sphstudy.sph import spmv
 from sphstudy.stepping.integrators import integrate, warm_up
-from sphstudy.running.solver import build
+from sphstudy.running.fixed_problem import build
 
 SIZES = (21, 41, 81, 161, 321)
 LARGE = 81  # the exponent is also fitted from here on

@@ -11,12 +11,13 @@ Run:  python benchmarks/study_wall.py [--repeats 3] [--baseline b077796] [--no-f
 - Planning and gathering the default study and params/couette.yaml (one run each, each step in a
   fresh process): `snakemake -n`, and the import and call of ``configs.load_study``, of
   ``load_runs`` and of ``load_table`` on the finished study.
-- One `sphstudy run` of a Couette case (``COUETTE_RUN``, after one untimed run: warm numba cache,
-  stored limits): the process against the interpreter, `import sphstudy.cli` and its case_seconds.
+- One `sphstudy run` of a Couette case (``COUETTE_RUN``) and of a plate case (``PLATE_RUN``), each
+  after one untimed run (warm numba cache, stored limits): the process against the interpreter,
+  `import sphstudy.cli` and its case_seconds.
 
 --tiny: one round of a four-case study (``TINY_STUDY``), this checkout as its own baseline (no git
 worktree), the "empty cache" runs on the warm cache, no fine scan; only that study planned and
-gathered; the Couette run at n = 21.
+gathered; the single runs at n = 21.
 """
 import argparse
 import datetime
@@ -43,6 +44,8 @@ COUETTE = ROOT / "params" / "couette.yaml"
 COUETTE_RUN = ("run", "--scene", "couette", "--method", "sph", "--laplacian", "brookshaw", "--integrator",
                "rk4", "--h-over-dx", "1.25", "--alpha", "0.001", "--t-end", "3", "--times", "1", "2", "3",
                "--dt", "auto", "-q")
+# The default plate case at n = 41 (--tiny: 21).
+PLATE_RUN = ("run", "-q")
 # Each step of planning and gathering in a fresh process: the seconds of its import, then its call.
 PLAN = """import json, sys, time
 start = time.perf_counter()
@@ -105,11 +108,12 @@ def plan_and_gather(folder, config, finished):
     return {"dry_run": dry_run, "plan": plan, "gather": gather}
 
 
-def single_run(folder, repeats, n):
-    """Medians over ``repeats`` (after one untimed run) of one Couette run's process, the bare
-    interpreter's, `import sphstudy.cli`'s process, and the case's case_seconds and solve_seconds."""
+def single_run(folder, repeats, run, n):
+    """Medians over ``repeats`` (after one untimed run) of the process of one `sphstudy` ``run``
+    (its arguments) at ``n``, the bare interpreter's, `import sphstudy.cli`'s process, and the
+    case's case_seconds and solve_seconds."""
     (folder / "timed").mkdir(parents=True, exist_ok=True)
-    command = ("-m", "sphstudy", *COUETTE_RUN, "--n", str(n))
+    command = ("-m", "sphstudy", *run, "--n", str(n))
     process_seconds(*command, "-o", str(folder / "untimed.nc"))
     times = {"run": [], "python": [], "import": []}
     for k in range(repeats):
@@ -180,7 +184,8 @@ def main(argv=None):
             couette_wall = run_study(ROOT, scratch / "couette", "--configfile", str(COUETTE))
             couette = (couette_wall, *case_seconds(scratch / "couette"))
             plans["couette"] = plan_and_gather(scratch / "plan-couette", COUETTE, scratch / "couette")
-        single = single_run(scratch / "single", args.repeats, 21 if args.tiny else 41)
+        single = {name: single_run(scratch / f"single-{name}", args.repeats, run, 21 if args.tiny else 41)
+                  for name, run in (("couette", COUETTE_RUN), ("plate", PLATE_RUN))}
         load.append(os.getloadavg()[0])
     finally:
         if not args.tiny:
@@ -236,20 +241,27 @@ def main(argv=None):
         lines.append(f"| {name} | {t['plan']['cases']} | {t['dry_run']:.1f} s | {t['plan']['import']:.2f} s | "
                      f"{t['plan']['call']:.2f} s | {t['gather']['import']:.2f} s | "
                      f"{t['gather']['load_runs']:.2f} s | {t['gather']['load_table']:.2f} s |")
-    rest = single["run"] - single["import"] - single["case"]
+    channel, plate = single["couette"], single["plate"]
+
+    def row(words, key, digits):
+        return f"| {words} | {channel[key]:.{digits}f} | {plate[key]:.{digits}f} |"
+
     lines += [
         "",
-        f"One `sphstudy {' '.join(COUETTE_RUN)} --n {single['n']}` process, median of {single['repeats']} "
-        "after one untimed run (warm numba cache, stored stability limits):",
+        f"One `sphstudy` process each, median of {channel['repeats']} after one untimed run (warm numba "
+        f"cache, stored stability limits): Couette `sphstudy {' '.join(COUETTE_RUN)} --n {channel['n']}`, "
+        f"plate `sphstudy {' '.join(PLATE_RUN)} --n {plate['n']}`:",
         "",
-        "| part | seconds |",
-        "|---|---|",
-        f"| the whole process | {single['run']:.2f} |",
-        f"| the interpreter alone (`python -c pass`) | {single['python']:.2f} |",
-        f"| `python -c \"import sphstudy.cli\"` (interpreter and the CLI's imports) | {single['import']:.2f} |",
-        f"| the case (its `case_seconds`) | {single['case']:.3f} |",
-        f"| of which stepping (`solve_seconds`) | {single['solve']:.3f} |",
-        f"| the rest (the scene's own imports, loading numba's cache, writing the file) | {rest:.2f} |",
+        "| part | Couette, seconds | plate, seconds |",
+        "|---|---|---|",
+        row("the whole process", "run", 2),
+        row("the interpreter alone (`python -c pass`)", "python", 2),
+        row("`python -c \"import sphstudy.cli\"` (interpreter and the CLI's imports)", "import", 2),
+        row("the case (its `case_seconds`)", "case", 3),
+        row("of which stepping (`solve_seconds`)", "solve", 3),
+        f"| the rest (the scene's own imports, loading numba's cache, writing the file) | "
+        f"{channel['run'] - channel['import'] - channel['case']:.2f} | "
+        f"{plate['run'] - plate['import'] - plate['case']:.2f} |",
     ]
     args.out_dir.mkdir(parents=True, exist_ok=True)
     (args.out_dir / "study_wall.md").write_text("\n".join(lines) + "\n")

@@ -24,7 +24,7 @@ import sphstudy
 import record
 from sphstudy.cases.cost import THREADED_STEP_SECONDS, step_seconds, threads_for
 from sphstudy.stepping.integrators import integrate, warm_up
-from sphstudy.running.solver import build
+from sphstudy.running.fixed_problem import build
 
 RUN_SECONDS = 0.5  # about this long on one thread per timed run
 TINY_RUN_SECONDS = 0.01  # and in a tiny run

@@ -26,7 +26,8 @@ from joblib import Parallel, delayed
 from sphstudy.cases.names import case_from_name
 from sphstudy.study.refine_optimum import brackets, max_error_minimum
 from sphstudy.common.provenance import git_commit, run_metadata
-from sphstudy.running.solver import build, solve
+from sphstudy.running.fixed_problem import build
+from sphstudy.running.solver import solve
 
 import record  # the sibling module (this folder is on sys.path when run)
 

@@ -7,7 +7,8 @@ from sphstudy.stepping.accurate_step import candidates, semi_discrete
 from sphstudy.cli import case_from_args, parser
 from sphstudy.stepping.integrators import integrate
 from sphstudy.cases.names import cli_args
-from sphstudy.running.solver import RunFailure, build
+from sphstudy.running.fixed_problem import build
+from sphstudy.running.solver import RunFailure
 from sphstudy.scenes import SCENES
 
 
@@ -86,9 +87,9 @@ def test_accurate_round_trips_through_the_command_line():
 
 
 def test_no_accurate_step_is_a_refusal(monkeypatch):
-    import sphstudy.running.solver
+    import sphstudy.running.fixed_problem
 
-    monkeypatch.setattr(sphstudy.running.solver, "accurate_dt", lambda *args, **kwargs: None)
+    monkeypatch.setattr(sphstudy.running.fixed_problem, "accurate_dt", lambda *args, **kwargs: None)
     with pytest.raises(RunFailure, match="dt = 'accurate' found no step") as caught:
         solve(Case(n=11, integrator="crank_nicolson", dt="accurate", t_end=1.0))
     assert caught.value.record.attrs["status"] == "refused"

@@ -13,7 +13,7 @@ import scipy.linalg
 from sphstudy.motion.heat import RHS
 from sphstudy.motion.neighbour_lists import periodic_pairs
 from sphstudy.sph.kernels import KERNEL_FLAGS
-from sphstudy.running import moving_solver
+from sphstudy.running import carried_particles, moving_solver
 from sphstudy.cases.case import Case
 from sphstudy.cli import main
 from sphstudy.running.outcome import RunFailure
@@ -86,13 +86,13 @@ def test_the_lattice_limit_is_the_dense_operators(laplacian):
     from sphstudy.stepping import nonsymmetric
 
     dense = nonsymmetric.dt_limit("rk4", eigenvalues[np.abs(eigenvalues) > 1e-9])
-    assert moving_solver.lattice_limit("rk4", "cubic_spline", laplacian, h_over_dx, n) == pytest.approx(dense, rel=1e-6)
+    assert carried_particles.lattice_limit("rk4", "cubic_spline", laplacian, h_over_dx, n) == pytest.approx(dense, rel=1e-6)
 
 
 def test_the_particles_follow_the_flow():
     """RK4 positions of the SPH run against scipy's adaptive solver of dx/dt = u(x)."""
     case = small(U0=1.0, alpha=0.01, t_end=2.0, times=(1.0, 2.0), dt=0.05)
-    problem = moving_solver.FlowParticles(case, CELLULAR)
+    problem = carried_particles.FlowParticles(case, CELLULAR)
     result = problem.integrate("rk4", 0.05, np.array([20, 40]), (-np.inf, np.inf), np.inf, lambda s: None)
     x0, y0 = problem.x0, problem.y0
 

@@ -13,7 +13,8 @@ from sphstudy.motion.heat import _moment_solve, consistent_rhs
 from sphstudy.motion.neighbour_lists import periodic_pairs
 from sphstudy.methods.operators import assemble, assemble_full, sph_pairs
 from sphstudy.sph.particles import dirichlet, wall_images, lattice, no_ghosts
-from sphstudy.running.solver import RunFailure, build
+from sphstudy.running.fixed_problem import build
+from sphstudy.running.solver import RunFailure
 
 KERNEL = KERNELS["cubic_spline"]
 ALPHA = 2.5

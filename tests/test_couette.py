@@ -1,11 +1,11 @@
-"""The moving scene end to end (scenes/couette.py, moving_solver.py): its checks, the moving
+"""The moving scene end to end (scenes/couette.py, running/moving_particles.py): its checks, the moving
 right-hand side against the frozen operator the stability analysis uses, the grid schemes'
 agreement where nothing moves, the convergence of each method, and the files it writes."""
 import numpy as np
 import pytest
 
 from sphstudy import Case, CaseError
-from sphstudy.running import moving_solver
+from sphstudy.running import moving_particles
 from sphstudy.cases.names import case_from_name
 from sphstudy.common.progress import Progress
 from sphstudy.scenes import SCENES
@@ -47,8 +47,8 @@ def test_the_moving_right_hand_side_is_the_frozen_operator_at_its_time(laplacian
     """The stability analysis' operator (fold and restrict, numpy weights) and the stepping's numba
     right-hand side at the positions of time t are one operator: f(t, u) = A(t) u + b(t)."""
     case = couette(n=21, laplacian=laplacian, integrator="rk4")
-    problem = moving_solver.Lagrangian(case, SCENE)
-    op = moving_solver.operator(problem.particles, t, laplacian, case.kernel, case.h, case.alpha)
+    problem = moving_particles.Lagrangian(case, SCENE)
+    op = moving_particles.operator(problem.particles, t, laplacian, case.kernel, case.h, case.alpha)
     u = np.random.default_rng(3).uniform(-1.0, 1.0, problem.u0.size)
     out = np.empty_like(u)
     problem.f(t, u, out)
@@ -64,9 +64,9 @@ def test_the_patch_gives_the_channels_stability_limit(laplacian):
     from sphstudy.methods import stability
 
     case = couette(n=41, laplacian=laplacian, integrator="rk4")
-    problem = moving_solver.Lagrangian(case, SCENE)
+    problem = moving_particles.Lagrangian(case, SCENE)
     t = 0.3 / case.gamma
-    op = moving_solver.operator(problem.particles, t, laplacian, case.kernel, case.h, case.alpha)
+    op = moving_particles.operator(problem.particles, t, laplacian, case.kernel, case.h, case.alpha)
     inner = problem.particles.evolving
     x, y = problem.particles.motion.positions(t)
     start = stability.plane_wave_guess(op.A, x[inner], y[inner], case.dx, SCENE.envelope(case, x[inner], y[inner]))
@@ -75,9 +75,9 @@ def test_the_patch_gives_the_channels_stability_limit(laplacian):
     else:
         whole = nonsymmetric.dt_limit("rk4", nonsymmetric.arnoldi_fastest(op.A, start))
     support = 2.0 * case.h_over_dx
-    patch = SCENE.patch(moving_solver.PATCH_ROWS, moving_solver.PATCH_COLUMNS, support)
-    patched = moving_solver.explicit_limit("rk4", moving_solver.operator(patch, 0.3, laplacian, case.kernel,
-                                                                         case.h_over_dx, 1.0))
+    patch = SCENE.patch(moving_particles.PATCH_ROWS, moving_particles.PATCH_COLUMNS, support)
+    patched = moving_particles.explicit_limit("rk4", moving_particles.operator(
+        patch, 0.3, laplacian, case.kernel, case.h_over_dx, 1.0))
     assert patched * case.dx**2 / case.alpha == pytest.approx(whole, rel=0.01)
 
 

@@ -11,10 +11,11 @@ import pytest
 from sphstudy import Case
 from sphstudy.common.progress import Progress
 from sphstudy.files.netcdf import CaseData
-from sphstudy.running import driver, moving_solver
+from sphstudy.running import carried_particles, driver, moving_particles
 from sphstudy.running.outcome import RunFailure
-from sphstudy.running.solver import solve
+from sphstudy.running.solver import problem_kind, solve
 from sphstudy.scenes import SCENES
+from sphstudy.stepping.loops import Integration
 
 COUETTE = SCENES["couette"]
 
@@ -32,8 +33,8 @@ def test_the_general_neighbour_path_runs_the_channel_as_the_row_stencil(laplacia
     """MovingHeat over a displacement list, chosen from the declaration alone, gives the row
     stencil's right-hand side at any strain and the same short run, to 1e-12."""
     case = Case(scene="couette", alpha=0.01, t_end=1.0, times=[0.5, 1.0], dt="auto", laplacian=laplacian)
-    rows = moving_solver.Lagrangian(case, COUETTE)
-    general = moving_solver.Lagrangian(case, AnyMotionCouette())
+    rows = moving_particles.Lagrangian(case, COUETTE)
+    general = moving_particles.Lagrangian(case, AnyMotionCouette())
     assert type(rows.heat).__name__ == "ShearedRowsHeat" and type(general.heat).__name__ == "MovingHeat"
     u = np.random.default_rng(5).uniform(0.0, 100.0, rows.u0.size)
     for t in (0.0, 0.37, 1.5, 7.3, 2.0):  # back in time too: the list follows any displacement
@@ -58,8 +59,8 @@ def test_a_scene_declares_how_its_material_moves():
     cellular = SCENES["cellular"].motion(box)
     assert cellular.carried and not cellular.rigid_rows and cellular.period == (box.L, box.L)
     assert SCENES["plate"].motion(Case()) is None
-    assert moving_solver.problem_kind(box, SCENES["cellular"]) is moving_solver.FlowParticles
-    assert moving_solver.problem_kind(channel, COUETTE) is moving_solver.Lagrangian
+    assert problem_kind(box, SCENES["cellular"]) is carried_particles.FlowParticles
+    assert problem_kind(channel, COUETTE) is moving_particles.Lagrangian
 
 
 class Scripted:
@@ -99,7 +100,7 @@ class Scripted:
             error.t = self.breakdown
             raise error
         states = np.zeros((len(self.case.times), 1))
-        return stepped, moving_solver.Integration(states, 0, self.overshoot), {}
+        return stepped, Integration(states, 0, self.overshoot), {}
 
     def record(self, case, states, attrs):
         return CaseData({"T": (("time", "y", "x"), states.reshape(-1, 1, 1), {})},

@@ -23,7 +23,8 @@ from sphstudy.stepping.integrators import integrate
 from sphstudy.files.netcdf import CHECKSUM, TEMP_MARK, CorruptFile, fields_digest, leftovers, verify
 from sphstudy.common.progress import Progress
 from sphstudy.common.provenance import git_commit
-from sphstudy.running.solver import RunFailure, build
+from sphstudy.running.fixed_problem import build
+from sphstudy.running.solver import RunFailure
 from sphstudy.study.table import read_runs
 
 SPHSTUDY = [sys.executable, "-m", "sphstudy"]

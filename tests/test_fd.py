@@ -4,7 +4,7 @@ import pytest
 
 from sphstudy import Case, CaseError, run_case
 from sphstudy.methods import stability
-from sphstudy.running.solver import build
+from sphstudy.running.fixed_problem import build
 
 
 def test_spectrum_is_the_five_point_formula():

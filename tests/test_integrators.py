@@ -20,7 +20,7 @@ from sphstudy.stepping.integrators import INTEGRATORS, Integrator, implicit_inte
 from sphstudy.stepping.runge_kutta import runge_kutta
 from sphstudy.common.jit_cache import JITTED_MODULES
 from sphstudy.methods.operators import Operator
-from sphstudy.running.solver import build
+from sphstudy.running.fixed_problem import build
 
 EXPLICIT = [name for name, record in INTEGRATORS.items() if not record.implicit]
 RUNGE_KUTTA = [name for name, record in INTEGRATORS.items() if record.tableau is not None]

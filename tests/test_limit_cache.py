@@ -13,7 +13,7 @@ import numba
 import pytest
 
 from sphstudy.common import jit_cache
-from sphstudy.running import moving_solver
+from sphstudy.running import carried_particles
 from sphstudy.sph.laplacians import LAPLACIANS
 
 # Cheap arguments: the unsheared frozen patch (one dense spectrum), a small lattice.
@@ -26,18 +26,19 @@ COUNTED = f"""
 import inspect, json, sys
 import numba
 from sphstudy.common import jit_cache
-from sphstudy.running import moving_solver
+from sphstudy.running import carried_particles, moving_particles
 from sphstudy.sph.laplacians import LAPLACIANS
 numba.config.CACHE_DIR = sys.argv[1]
 calls = []
 weights = LAPLACIANS["brookshaw"]
 LAPLACIANS["brookshaw"] = lambda *args: calls.append(1) or weights(*args)
 out = {{}}
-for name, args in (("frozen_limit", {FROZEN!r}), ("lattice_limit", {LATTICE!r})):
+for name, limit, args in (("frozen_limit", moving_particles.frozen_limit, {FROZEN!r}),
+                          ("lattice_limit", carried_particles.lattice_limit, {LATTICE!r})):
     before = len(calls)
-    value = getattr(moving_solver, name)(*args)
+    value = limit(*args)
     counted = len(calls) - before
-    fresh = inspect.unwrap(getattr(moving_solver, name))(*args)
+    fresh = inspect.unwrap(limit)(*args)
     out[name] = [value.hex(), counted, fresh.hex()]
 out["digest"] = jit_cache.package_digest()
 print(json.dumps(out))
@@ -72,14 +73,14 @@ def store(tmp_path, monkeypatch):
 
     def computations(*args):
         before = len(calls)
-        value = moving_solver.lattice_limit.__wrapped__(*args)
+        value = carried_particles.lattice_limit.__wrapped__(*args)
         return value, len(calls) > before
 
     return computations
 
 
 def fresh(args):
-    return inspect.unwrap(moving_solver.lattice_limit)(*args)
+    return inspect.unwrap(carried_particles.lattice_limit)(*args)
 
 
 def test_the_same_arguments_hit_and_another_argument_misses(store):

@@ -133,7 +133,6 @@ def test_nothing_outside_a_scene_entry_names_it():
 def test_an_operator_with_a_mode_that_does_not_decay_is_refused(monkeypatch):
     """An explicit limit of 0 (an eigenvalue with real part >= 0) refuses the case with a failure
     record saying why, under a given dt and under dt = auto alike, instead of dividing by it."""
-    from sphstudy.running import solver
     from sphstudy.methods import stability
     from sphstudy.running.solver import RunFailure
 
@@ -142,7 +141,7 @@ def test_an_operator_with_a_mode_that_does_not_decay_is_refused(monkeypatch):
     def growing(op, lat, case):
         return {**analyse(op, lat, case), "dt_limit": 0.0, "lambda_slowest": 1e-12}
 
-    monkeypatch.setattr(solver.stability, "analyse", growing)
+    monkeypatch.setattr(stability, "analyse", growing)
     for dt in (0.01, "auto"):
         with pytest.raises(RunFailure, match="mode that does not decay") as failure:
             solve(Case(n=11, dt=dt, t_end=0.1, times=(0.1,)))

@@ -14,7 +14,7 @@ from sphstudy.methods.operators import assemble, sph_method, sph_pairs
 from sphstudy.sph.particles import dirichlet, lattice, no_ghosts, wall_images
 from sphstudy.scenes import SCENES
 from sphstudy.methods.smoothing import blend, smoothing_lengths
-from sphstudy.running.solver import build
+from sphstudy.running.fixed_problem import build
 
 KERNEL = KERNELS["cubic_spline"]
 ALPHA = 2.5

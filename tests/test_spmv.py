@@ -11,7 +11,7 @@ import scipy.sparse as sp
 
 from sphstudy import Case
 from sphstudy.sph import spmv
-from sphstudy.running.solver import build
+from sphstudy.running.fixed_problem import build
 
 
 def product(parts, b, u):
@@ -125,13 +125,13 @@ def test_cached_callers_of_the_threaded_product_load_in_a_fresh_process(tmp_path
     on top of it, then that integrator loaded from the cache by a third process."""
     product_only = ("import numpy as np, sphstudy\n"
                     "from sphstudy.sph import spmv\n"
-                    "from sphstudy.running.solver import build\n"
+                    "from sphstudy.running.fixed_problem import build\n"
                     "op = build(sphstudy.Case(n=11))[2]\n"
                     "u = np.ones(op.A.shape[0])\n"
                     "spmv.apply(op.parts, op.b, u, np.empty_like(u))\n")
     stepping = ("import numpy as np, sphstudy\n"
                 "from sphstudy.stepping import integrators, loops\n"
-                "from sphstudy.running.solver import build\n"
+                "from sphstudy.running.fixed_problem import build\n"
                 "op = build(sphstudy.Case(n=11))[2]\n"
                 "integrators.integrate('euler', op, np.ones(op.A.shape[0]), 1e-4, [3])\n"
                 "print(sum(loops.euler.stats.cache_hits.values()))\n")

@@ -17,7 +17,8 @@ from sphstudy.sph.kernels import KERNELS
 from sphstudy.cases.names import cli_args
 from sphstudy.methods.operators import Operator
 from sphstudy.sph.particles import lattice
-from sphstudy.running.solver import RunFailure, build
+from sphstudy.running.fixed_problem import build
+from sphstudy.running.solver import RunFailure
 from sphstudy.sph import spmv
 
 EXPLICIT = [name for name, record in INTEGRATORS.items() if not record.implicit]

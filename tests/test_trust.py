@@ -289,7 +289,7 @@ def test_the_consistent_laplacian_needs_the_diagonal_neighbours(kernel):
 def test_planning_refuses_the_consistent_fits_the_run_would(kernel, ghost, monkeypatch):
     # Just above the reach the fit is ill conditioned for a while (each kernel for another while):
     # a case is refused when it is made exactly where building its operator would refuse it.
-    from sphstudy.running.solver import build
+    from sphstudy.running.fixed_problem import build
 
     def verdict(make):
         try:

@@ -18,7 +18,6 @@ from .running import batch
 from .study import refine_optimum
 from .cases.case import PARAMETERS, Case
 from .cases.cost import threads_for, usable_cores
-from .common.jit_cache import CacheUnwritable
 from .common.parameters import CaseError, Choice, Flag, Times, cli_option
 from .common.signals import Terminated, catch_termination
 from .common.workers import use_threads
@@ -384,6 +383,8 @@ def main(argv=None):
         args = parser().parse_args(argv)
     except SystemExit as stop:  # argparse: --help, or a bad option already printed
         return stop.code
+    from .common.jit_cache import CacheUnwritable  # numba: once a command runs, not for --help
+
     catch_termination()
     try:
         return args.handler(args) or 0

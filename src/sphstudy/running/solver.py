@@ -1,48 +1,20 @@
-"""``solve`` and ``run_case``: one case from particles to its self-describing file content, and
-the fixed scenes' problem (``FixedProblem``; a scene whose material moves is one of
-``moving_solver``'s), both run by the one driver (``driver.drive``).
+"""``solve`` and ``run_case``: one case from particles to its self-describing file content, run by
+the one driver (``driver.drive``) over the problem of its kind (``problem_kind``): the fixed scenes'
+(``fixed_problem``), or a moving scene's (SPH particles in closed-form motion, ``moving_particles``;
+particles a flow carries, ``carried_particles``; the grid schemes, ``grid_problems``; the spectral
+modes, ``spectral_problem``; what they share, ``moving_solver``).
 
-Data flow of a fixed scene: Case -> lattice and ghosts -> operator (built once) -> stability limits
-(``stability.analyse``) -> dt (given, or by its rule) -> the compiled fixed-operator loop
-(``integrators.integrate``) -> fields and errors. A dt above the exact stability limit is refused
-before stepping (unless the case allows it), and a run that leaves the maximum-principle band is
-stopped, as is one whose fields or errors are not all finite; they raise ``RunFailure`` carrying a
-small failure record in place of a result.
+A dt above the exact stability limit is refused before stepping (unless the case allows it), and a
+run that leaves the maximum-principle band is stopped, as is one whose fields or errors are not all
+finite; they raise ``RunFailure`` carrying a small failure record in place of a result.
 """
-import functools
-import time
-
-import numpy as np
-
 from ..cases import cost
 from ..common.jit_cache import recovering
 from ..common.progress import Progress
 from ..common.workers import use_threads
-from ..files.netcdf import CaseData
-from ..methods import stability
-from ..methods.spatial import METHODS
 from ..scenes import SCENES
-from ..sph import neighbours
-from ..stepping.accurate_step import accurate_dt
-from ..stepping.integrators import implicit_integrators, integrate, warm_up
-from ..stepping.timestep import dt_from_limit
-from . import moving_solver
-from .driver import Refusal, drive
+from .driver import drive
 from .outcome import RunFailure, case_attributes  # noqa: F401  (the names the API and the tests import)
-
-
-def centre_indices(count):
-    """Index (odd count) or the two indices (even count) of the middle of 0 .. count-1."""
-    return [count // 2] if count % 2 else [count // 2 - 1, count // 2]
-
-
-def build(case):
-    """Lattice, ghosts and operator of a case; returns (lattice, ghosts, operator, build_seconds),
-    the seconds excluding the one-off load of the compiled neighbour search."""
-    neighbours.warm_up()
-    start = time.perf_counter()
-    lat, op, ghosts = METHODS[case.method].build(case)
-    return lat, ghosts, op, time.perf_counter() - start
 
 
 def run_case(case, threads=None):
@@ -69,106 +41,29 @@ def solve(case, progress=None):
     unstable or not finite (status "unstable").
     """
     scene = SCENES[case.scene]
-    kind = moving_solver.problem_kind(case, scene) if scene.moving else FixedProblem
-    return drive(case, kind, Progress() if progress is None else progress)
+    return drive(case, problem_kind(case, scene), Progress() if progress is None else progress)
 
 
-class FixedProblem:
-    """A fixed scene's case for ``driver.drive``: its operator built once (the build timed), its
-    limits from the operator's spectrum (``stability.analyse``), dt = accurate from the operator
-    (``accurate_step``), the stepping by the compiled fixed-operator loop."""
-
-    load = staticmethod(neighbours.warm_up)
-    accuracy = {}
-    breakdowns = ()
-    implicit = tuple(implicit_integrators())
-
-    def __init__(self, case, scene):
-        self.case, self.scene = case, scene
-        self.lat, self.op, self.ghosts = METHODS[case.method].build(case)
-        self.T0 = scene.initial(case, self.lat)
-        self.u0 = self.T0[self.lat.interior]
-        # Symmetric operators (Brookshaw's, FD) have positive pair weights: monotone.
-        self.monotone = self.op.symmetric
-        self.attrs = {"n_particles": self.lat.x.size, "n_interior": self.lat.interior.size,
-                      "n_ghosts": self.ghosts.count, "neighbours_min": int(self.op.neighbours.min()),
-                      "neighbours_max": int(self.op.neighbours.max()),
-                      "neighbours_mean": float(self.op.neighbours.mean())}
-
-    @functools.cached_property
-    def limits(self):
-        """The stability limits (``stability.analyse``): not part of the timed build."""
-        return stability.analyse(self.op, self.lat, self.case)
-
-    def accurate(self, case):
-        inner = self.lat.interior
-        exact = np.array([self.scene.exact(case, self.lat.x[inner], self.lat.y[inner], t) for t in case.times])
-        step = accurate_dt(case, self.op, self.u0, exact, smallest=self.limits["dt_limit_euler"])
-        if step is None:
-            raise Refusal(f"refused: dt = 'accurate' found no step down to the explicit Euler limit "
-                          f"{self.limits['dt_limit_euler']:.6g} s whose time error stays below the space "
-                          f"error; an explicit integrator is as cheap there: give dt, or use dt = auto "
-                          f"with euler")
-        return case.replace(dt=step.dt), step.attributes()
-
-    def dt_without_limit(self, case):
-        return dt_from_limit(case, np.inf)  # refused: dt = auto needs a limit
-
-    def warm_up(self, stepped):
-        warm_up(self.case.integrator, self.op, self.u0, stepped.dt)
-
-    def step(self, stepped, band, tolerance, progress):
-        result = integrate(self.case.integrator, self.op, self.u0, stepped.dt, stepped.out_steps, band,
-                           tolerance, progress)
-        return stepped, result, {}
-
-    def record(self, case, states, attrs):
-        return _result(case, self.scene, self.lat, self.T0, states, attrs)
-
-    def diagnostics(self, case, states):
-        return {}
-
-
-def _result(case, scene, lat, T0, states, attrs):
-    """The result: fields on (time, y, x) over the output grid's sites (NaN at a site without a
-    particle; ``Lattice.site``), errors over the evolving particles, attributes."""
-    nt = len(case.times)
-    values = np.tile(T0, (nt, 1))
-    values[:, lat.interior] = states
-    exact = np.stack([scene.exact(case, lat.x, lat.y, t) for t in case.times])
-    particle_error = (exact - values) / case.Ti * 100.0
-    inside = particle_error[:, lat.interior]
-    shape = (lat.ny, lat.nx)
-    placed = lat.site >= 0
-
-    def on_grid(per_particle):
-        grid = np.full(per_particle.shape[:-1] + (shape[0] * shape[1],), np.nan)
-        grid[..., lat.site[placed]] = per_particle[..., placed]
-        return grid.reshape(per_particle.shape[:-1] + shape)
-
-    T, T_exact, error = on_grid(values), on_grid(exact), on_grid(particle_error)
-    px, py = on_grid(lat.x), on_grid(lat.y)
-    centre = error[:, centre_indices(lat.ny)][:, :, centre_indices(lat.nx)]
-    field_dims = ("time", "y", "x")
-    return CaseData(
-        {
-            "T": (field_dims, T, {"long_name": "computed temperature", "units": "degree_Celsius"}),
-            "T_exact": (field_dims, T_exact,
-                        {"long_name": "analytical temperature", "units": "degree_Celsius"}),
-            "error": (field_dims, error, {"long_name": "(T_exact - T) / Ti * 100", "units": "percent"}),
-            "centre_error": ("time", centre.mean(axis=(1, 2)),
-                             {"long_name": "error at the centre", "units": "percent"}),
-            "max_abs_error": ("time", np.abs(inside).max(axis=1),
-                              {"long_name": "max |error| over evolving particles", "units": "percent"}),
-            "rms_error": ("time", np.sqrt((inside**2).mean(axis=1)),
-                          {"long_name": "RMS error over evolving particles", "units": "percent"}),
-        },
-        {
-            "time": ("time", np.array(case.times), {"units": "s", "standard_name": "time"}),
-            "y": ("y", np.arange(lat.ny) * lat.dx, {"units": "cm", "long_name": "grid y"}),
-            "x": ("x", np.arange(lat.nx) * lat.dx, {"units": "cm", "long_name": "grid x"}),
-            "x_position": (("y", "x"), px, {"units": "cm", "long_name": "particle x (jittered)"}),
-            "y_position": (("y", "x"), py, {"units": "cm", "long_name": "particle y (jittered)"}),
-        },
-        attrs,
-    )
+def problem_kind(case, scene):
+    """The problem (its class) of a case, for ``driver.drive``: a fixed scene's (``fixed_problem``),
+    or a moving scene's by how its material moves and the method: positions in closed form (the
+    channel's rows) or carried by a velocity field (the cellular box). Each kind's module is
+    imported here, when its kind is chosen, so that a run loads its own path only (docs/layout.md,
+    "What a run imports")."""
+    if not scene.moving:
+        from .fixed_problem import FixedProblem
+        return FixedProblem
+    if scene.motion(case).carried:
+        if case.method == "sph":
+            from .carried_particles import FlowParticles
+            return FlowParticles
+        if case.method == "fd":
+            from .grid_problems import BoxGrid
+            return BoxGrid
+        from .spectral_problem import BoxSpectral
+        return BoxSpectral
+    if case.method == "sph":
+        from .moving_particles import Lagrangian
+        return Lagrangian
+    from .grid_problems import Grid
+    return Grid
