@@ -88,11 +88,11 @@ def rule_step(case):
     most MAX_STRAIN_PER_STEP of strain a step.
 
     The stability limit is the method's own where it is known before anything is built: on the
-    grid of a moving scene whose rows move rigidly (``moving_solver.Grid``), the central
+    grid of a moving scene whose rows move rigidly (``grid_problems.Grid``), the central
     diffusion's at the strain of t_end on the co-moving grid (``grid_schemes.diffusive_limit``: radius
     alpha (8 + 4 s^2 + 2 s) / dx^2), the Eulerian grid's also its advective CFL limit; on the grid
-    and the modes of a box whose flow disorders particles (``moving_solver.BoxGrid``,
-    ``BoxSpectral``), their advective limits at the flow's largest speed (the grid's with its
+    and the modes of a box whose flow disorders particles (``grid_problems.BoxGrid``,
+    ``spectral_problem.BoxSpectral``), their advective limits at the flow's largest speed (the grid's with its
     diffusion's; the modes' without flow, the output times' common step); elsewhere an operator of
     radius 8 alpha / dx^2 (SPH's is only known once its operator is built)."""
     scene = SCENES[case.scene]

@@ -43,6 +43,6 @@ METHODS = {record.name: record for record in (
     Method("fd", builder=lambda operators: operators.fd_method, uses=(), neighbours=lambda case: 4.0,
            fixes={"ghost": False}),
     # Fourier pseudo-spectral on a periodic box (the scenes that list it in ``Scene.methods``):
-    # no fixed operator to build; the moving solver steps it (moving_solver.Spectral).
+    # no fixed operator to build; the moving solver steps it (spectral_problem.BoxSpectral).
     Method("spectral", builder=None, uses=(), neighbours=lambda case: 4.0, fixes={"ghost": False}),
 )}

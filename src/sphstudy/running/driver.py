@@ -1,7 +1,7 @@
 """One case driver: a case from its problem to its file content, for fixed and moving scenes alike.
 
-A problem (``solver.FixedProblem``, the problems of ``moving_solver``) is built from (case, scene)
-and gives what differs between methods:
+A problem (``fixed_problem.FixedProblem``, or a moving one chosen by ``solver.problem_kind``) is
+built from (case, scene) and gives what differs between methods:
 - ``load()`` (static): compiled code loaded before the build is timed;
 - ``attrs`` (its counts and what its method adds), ``limits`` (the stability limits: ``dt_limit``
   the one of the case's integrator, 0 for a mode that grows), ``accuracy`` (bounds of dt beyond
