@@ -42,7 +42,7 @@ def test_the_general_neighbour_path_runs_the_channel_as_the_row_stencil(laplacia
         rows.f(t, u, a)
         general.f(t, u, b)
         assert np.abs(a - b).max() <= 1e-12 * np.abs(a).max(), t
-    assert general.heat.verlet.pairs_at.rebuilds >= 3  # the strains moved the particles beyond the skin
+    assert general.heat.neighbours.rebuilds >= 3  # the strains moved the particles beyond the skin
     steps = np.array([10, 20])
     first, second = (p.integrate("rk4", 0.05, steps, (-np.inf, np.inf), np.inf, lambda s: None)
                      for p in (rows, general))

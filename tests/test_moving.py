@@ -1,6 +1,6 @@
 """Lagrangian SPH in plane Couette flow (sphstudy.motion: flows, neighbour_lists, heat): the
-periodic cell list against scipy's periodic kd-tree, the Verlet list's schedule against a list
-rebuilt at every stage (and a control that a too long interval is caught), the numba kernels
+periodic cell list against scipy's periodic kd-tree, the displacement list's rebuilds against a
+list rebuilt at every stage (and a control that a too lax threshold is caught), the numba kernels
 against the numpy ones, Brookshaw's conservation and direction, the consistent Laplacian's
 exactness on quadratics at sheared positions, the lattice's return at integer strain, and unknown
 names refused."""
@@ -9,7 +9,7 @@ import pytest
 from scipy.spatial import cKDTree
 
 from sphstudy.motion.heat import FlowHeat, MovingHeat, RHS, ShearedRowsHeat, SingularMoments
-from sphstudy.motion.neighbour_lists import DEFAULT_SKIN, periodic_pairs, VerletList
+from sphstudy.motion.neighbour_lists import DisplacementList, periodic_pairs
 from sphstudy.sph.compiled_kernels import kernel_arrays
 from sphstudy.sph.kernels import KERNELS, KERNEL_FLAGS, SUPPORT_FACTORS
 from sphstudy.scenes.couette import channel_particles
@@ -76,20 +76,21 @@ def test_periodic_cell_list_on_scattered_points_and_its_filters():
     reference = reference_pairs(x, y, Lx, radius)
     assert as_set(*periodic_pairs(x, y, Lx, radius)) == reference
     needed = rng.random(900) < 0.3
-    ymax = 0.4
-    filtered = {(i, j) for i, j in reference if (needed[i] or needed[j]) and abs(y[i] - y[j]) < ymax}
-    assert as_set(*periodic_pairs(x, y, Lx, radius, needed, ymax)) == filtered
+    filtered = {(i, j) for i, j in reference if needed[i] or needed[j]}
+    assert as_set(*periodic_pairs(x, y, Lx, radius, needed)) == filtered
     with pytest.raises(ValueError):
         periodic_pairs(x, y, Lx, Lx / 2.5)
 
 
 def inside_support(pairs, x, y, Lx, support):
-    """The pairs of a list (sorted by (pi, pj)) closer than the support, as an (n, 2) array."""
+    """The pairs of a list closer than the support, as an (n, 2) array of (smaller, larger) index,
+    sorted: the displacement list's pairs come in no particular order."""
     pi, pj = pairs
     d = x[pi] - x[pj]
     d -= Lx * np.round(d / Lx)
     keep = d * d + (y[pi] - y[pj]) ** 2 < support**2
-    return np.c_[pi[keep], pj[keep]]
+    both = np.c_[np.minimum(pi, pj)[keep], np.maximum(pi, pj)[keep]]
+    return both[np.lexsort((both[:, 1], both[:, 0]))]
 
 
 def stage_times(strain_end=3.0, steps=60):
@@ -98,14 +99,14 @@ def stage_times(strain_end=3.0, steps=60):
     return [t + c * dt for t in dt * np.arange(steps) for c in (0.0, 0.5, 0.5, 1.0)]
 
 
-def scheduled_against_fresh(verlet, sc, T):
-    """Largest |RHS(scheduled list) - RHS(list rebuilt at every stage)| / max |RHS| over the stages,
-    and whether the pairs inside the support always agreed."""
+def listed_against_fresh(neighbours, sc, T):
+    """Largest |RHS(displacement list) - RHS(list rebuilt at every stage)| / max |RHS| over the
+    stages of a sheared run, and whether the pairs inside the support always agreed."""
     worst, same = 0.0, True
     for t in stage_times():
         x, y = sc.motion.positions(t)
-        fresh = periodic_pairs(x, y, sc.motion.Lx, SUPPORT, verlet.needed)
-        listed = verlet.pairs(t)
+        fresh = periodic_pairs(x, y, sc.motion.Lx, SUPPORT, neighbours.needed)
+        listed = neighbours.pairs(x, y)
         mine, everything = (inside_support(p, x, y, sc.motion.Lx, SUPPORT) for p in (listed, fresh))
         same &= np.array_equal(mine, everything)
         a, _ = rhs(x, y, T, listed, sc)
@@ -114,27 +115,23 @@ def scheduled_against_fresh(verlet, sc, T):
     return worst, same
 
 
-def test_verlet_schedule_misses_no_pair_and_a_too_long_interval_is_caught():
+def test_the_displacement_list_misses_no_pair_of_the_sheared_channel_and_a_lax_threshold_is_caught():
+    """The general path's list (``MovingHeat``'s) follows the channel's shear by displacements
+    alone: the pairs within the support and the right-hand side at every RK4 stage to strain 3 are
+    those of a list rebuilt at that stage, with a rebuild only now and then (the rule bounds the
+    fastest particle's displacement, not the neighbours' relative one: several times more rebuilds
+    than shear alone would need); a list never rebuilt misses pairs, and the comparison sees it."""
     sc = scene()
     T = np.random.default_rng(3).uniform(0.0, 1.0, sc.motion.x0.size)
     needed = np.zeros(T.size, bool)
     needed[sc.evolving] = True
-    verlet = VerletList(sc.motion, SUPPORT, needed=needed)
-    assert verlet.interval == pytest.approx(DEFAULT_SKIN / GAMMA)  # skin / (gamma reach)
-    worst, same = scheduled_against_fresh(verlet, sc, T)
+    listed = DisplacementList(SUPPORT, None, sc.motion.Lx, np.inf, needed)
+    worst, same = listed_against_fresh(listed, sc, T)
     assert same and worst <= 1e-13
-    span = stage_times()[-1]
-    assert verlet.rebuilds >= 3  # the run spans several windows, each 2 intervals long
-    assert verlet.rebuilds == np.ceil(span / (2 * verlet.interval))  # none wasted on round-off
-    # Control: the same skin trusted three times as long misses pairs, and the test sees it.
-    careless = VerletList(sc.motion, SUPPORT, needed=needed, interval=3 * verlet.interval)
-    worst, same = scheduled_against_fresh(careless, sc, T)
+    assert 3 <= listed.rebuilds < len(stage_times()) / 4  # it moved, and the skin served many stages
+    careless = DisplacementList(SUPPORT, None, sc.motion.Lx, np.inf, needed, threshold=np.inf)
+    worst, same = listed_against_fresh(careless, sc, T)
     assert not same and worst > 1e-6
-    # And without a skin the list must be rebuilt at every new time.
-    bare = VerletList(sc.motion, SUPPORT, skin=0.0)
-    for t in (0.0, 0.0, 0.1, 0.2):
-        bare.pairs(t)
-    assert bare.rebuilds == 3
 
 
 def test_brookshaw_conserves_heat_and_sends_it_from_hot_to_cold():
@@ -241,7 +238,7 @@ def test_moving_heat_uses_each_stage_time_and_the_held_temperatures():
 @pytest.mark.parametrize("kernel", ["cubic_spline", "quintic_spline"])
 def test_the_row_stencil_is_the_neighbour_lists_right_hand_side(laplacian, kernel):
     """Rows that move rigidly see their neighbours at one set of offsets: the weights once per row
-    (ShearedRowsHeat) give MovingHeat's right-hand side (a Verlet list, weights per pair), at
+    (ShearedRowsHeat) give MovingHeat's right-hand side (a displacement list, weights per pair), at
     sheared, wrapped and integer strains, held rows at their value."""
     support = SUPPORT_FACTORS[KERNEL_FLAGS[kernel]] * H_SPH
     sc = scene(support=support)

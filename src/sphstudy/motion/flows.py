@@ -38,18 +38,6 @@ class ShearMotion:
         """x at time t written into ``x`` (no allocation; y is ``y0``)."""
         _advance(self.x0, self.u, t, self.Lx, x)
 
-    @property
-    def rate(self):
-        """Lipschitz constant of u in y (s^-1): the largest |du / dy| between consecutive distinct
-        y. |u_i - u_j| <= rate |y_i - y_j| for every pair, which fixes the Verlet list's interval."""
-        y, first = np.unique(self.y0, return_index=True)
-        if y.size < 2:
-            return 0.0
-        u = self.u[first]
-        if not all(np.ptp(self.u[self.y0 == yy]) == 0 for yy in y):
-            raise ValueError("the velocity must be one per row (a function of y)")
-        return float(np.max(np.abs(np.diff(u)) / np.diff(y)))
-
 
 @njit(cache=True, inline="always")
 def _wrapped(v, L):

@@ -7,9 +7,10 @@ follows them (``neighbour_lists``), and the Laplacians read positions and never 
 moved. Two scenes use it:
 - plane Couette flow (``scenes.couette.channel_particles``): the particles move along x with a
   velocity fixed per particle (a function of its row), periodic in x on [0, Lx); y never changes.
-  The positions are known in closed form (``ShearMotion``), so the list (``VerletList``) is rebuilt
-  on a schedule; ``MovingHeat`` composes the three into the ``f(t, u, out)`` an explicit integrator
-  calls once per stage (the channel's cases take ``ShearedRowsHeat``, the same numbers by rows);
+  The positions are known in closed form (``ShearMotion``); ``MovingHeat`` puts the particles
+  there and asks a ``DisplacementList`` for their pairs, composing the three into the
+  ``f(t, u, out)`` an explicit integrator calls once per stage (the channel's cases take
+  ``ShearedRowsHeat``, the same numbers by rows: its rows move rigidly);
 - the cellular flow: a box periodic in x and y, particles carried by the Taylor-Green velocity
   (``taylor_green``), their positions integrated with the temperatures (``FlowHeat``: the state is
   [T, x, y]), the list rebuilt when a particle has moved far enough (``DisplacementList``).
@@ -31,7 +32,7 @@ from ..sph.compiled_kernels import kernel_norm, shape_of, slope_of
 from ..sph.kernels import SUPPORT_FACTORS, flag_of
 from ..sph.compiled_moments import scaled_cholesky
 from .flows import _nearest, taylor_green, wrap_into
-from .neighbour_lists import DisplacementList, VerletList
+from .neighbour_lists import DisplacementList
 
 
 @njit(cache=True, inline="always")
@@ -430,33 +431,35 @@ class MovingHeat(PairHeat):
 
     u: the evolving particles' temperatures (in the order of ``evolving``); out: same length,
     overwritten with dT/dt. Each call puts the particles at their positions of time t (so every
-    Runge-Kutta stage uses its own), takes the Verlet list's pairs valid at t, fills the full
-    temperature array (held particles at ``held_temperature``'s entries) and calls the Laplacian.
+    Runge-Kutta stage uses its own), takes the pairs of its ``DisplacementList`` there (rebuilt when
+    some particle has moved half the skin since the last build: no bound from the flow), fills the
+    full temperature array (held particles at ``held_temperature``'s entries) and calls the Laplacian.
 
     ``held_temperature``: one entry per particle; the held ones' entries are used, the evolving
-    ones' ignored. ``laplacian``: "brookshaw" or "consistent". ``verlet``: a ``VerletList`` to use
-    (default: one over ``motion`` with reach = the support and ``skin``, needed = the evolving).
-    Raises ``SingularMoments`` if the consistent Laplacian meets a singular moment matrix.
+    ones' ignored. ``laplacian``: "brookshaw" or "consistent". ``neighbours``: the
+    ``DisplacementList`` to ask (default: reach = the support, ``skin``, period Lx in x, y not
+    periodic, needed = the evolving). Raises ``SingularMoments`` if the consistent Laplacian meets a
+    singular moment matrix.
     """
 
     def __init__(self, motion, evolving, held_temperature, laplacian="brookshaw",
-                 kernel="cubic_spline", h=1.0, volume=1.0, alpha=1.0, skin=None, verlet=None):
+                 kernel="cubic_spline", h=1.0, volume=1.0, alpha=1.0, skin=None, neighbours=None):
         super().__init__(laplacian, kernel, h, volume, alpha, motion.Lx, np.inf)
         self.motion = motion
         self.evolving = np.ascontiguousarray(evolving, np.int64)
         self.T = np.array(held_temperature, dtype=float)
-        if verlet is None:
+        if neighbours is None:
             needed = np.zeros(motion.x0.size, np.bool_)
             needed[self.evolving] = True
-            verlet = VerletList(motion, self.reach, skin, needed)
-        self.verlet = verlet
+            neighbours = DisplacementList(self.reach, skin, motion.Lx, np.inf, needed)
+        self.neighbours = neighbours
         self.x = np.empty_like(motion.x0)
         self.y = np.ascontiguousarray(motion.y0, float)
 
     def __call__(self, t, u, out):
         self.motion.x_into(t, self.x)
         self.T[self.evolving] = u
-        return self.heat(self.x, self.y, self.T, self.verlet.pairs(t), self.evolving, out, t)
+        return self.heat(self.x, self.y, self.T, self.neighbours.pairs(self.x, self.y), self.evolving, out, t)
 
 
 class FlowHeat(PairHeat):

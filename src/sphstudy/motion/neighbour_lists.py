@@ -1,31 +1,17 @@
-"""Neighbour lists of moving particles: the periodic cell list (``periodic_pairs``), the Verlet list
-of a motion known in closed form (``VerletList``) and the displacement list of integrated positions
-(``DisplacementList``).
+"""Neighbour lists of moving particles: the periodic cell list (``periodic_pairs``) and the
+displacement list (``DisplacementList``), which any motion can use: it needs no bound from the flow.
 
-Verlet list and its rebuild interval. The list holds every pair closer than reach + skin (minimum
-image in x) at the positions of a time t_b. The row velocity u(y) is Lipschitz in y with constant
-``ShearMotion.rate`` (gamma for Couette: linear in the fluid, and the held rows outside the walls
-move slower than the linear profile would), and y never changes. So two particles with
-|y_i - y_j| >= reach never interact, and for |y_i - y_j| < reach their separation (every periodic
-image of it) changes in time tau by at most rate |y_i - y_j| |tau| < rate reach |tau|. A pair not in
-the list (separation >= reach + skin at t_b) is therefore still outside the support (r >= reach,
-where W = W' = 0) for
+Displacement list. While no particle has moved more than skin / 2 since the build, no pair has
+approached by more than skin, so the list (within reach + skin at the build) still holds every pair
+within reach; it is rebuilt at the current positions when some particle has moved farther. It
+serves positions in closed form (``heat.MovingHeat``: a motion that is not rigid rows) and
+integrated ones (``heat.FlowHeat``: the cellular flow) alike. Default skin: 0.4 reach
+(``DEFAULT_SKIN``; the trade-off of list length against rebuilds is measured by
+benchmarks/moving_step.py for the channel and benchmarks/periodic_step.py for the cellular flow).
 
-    |t - t_b| <= interval = skin / (rate reach).
-
-The list is built at the positions of t_b = t + (1 - 1e-6) interval when asked at t outside its
-window, so it serves [t, t + 2 interval) of a forward integration (strain gamma * 2 interval = 2 skin / reach at
-rate gamma) before the next rebuild. Default skin: 0.4 reach (``DEFAULT_SKIN``; the trade-off of list
-length against rebuilds is measured by benchmarks/moving_step.py and, for the cellular flow,
-benchmarks/periodic_step.py).
-
-Displacement list. Integrated positions have no closed form to schedule by; instead, while no
-particle has moved more than skin / 2 since the build, no pair has approached by more than skin, so
-the list (within reach + skin at the build) still holds every pair within reach.
-
-Conventions of the pair arrays: each unordered pair once (int32): ``periodic_pairs`` and the Verlet
-list give pi[k] < pj[k], sorted by (pi, pj); the displacement list gives runs of one pi in no
-particular order (the right-hand sides need no more, and the sort costs as much as the search).
+Conventions of the pair arrays: each unordered pair once (int32): ``periodic_pairs`` gives
+pi[k] < pj[k], sorted by (pi, pj); the displacement list gives runs of one pi in no particular
+order (the right-hand sides need no more, and the sort costs as much as the search).
 """
 import math
 
@@ -64,9 +50,9 @@ def _stencil_runs(c, ncx, ncy, periodic, start, runs):
 
 
 @njit(cache=True)
-def _cell_pairs(x, y, Lx, Ly, radius, ymax, needed, canonical, work):
-    """Every unordered pair closer than ``radius`` (minimum image in x, and in y if Ly is finite),
-    |y_i - y_j| < ymax, with a needed particle, as (pi, pj) int32.
+def _cell_pairs(x, y, Lx, Ly, radius, needed, canonical, work):
+    """Every unordered pair closer than ``radius`` (minimum image in x, and in y if Ly is finite)
+    with a needed particle, as (pi, pj) int32.
 
     ``canonical``: pi < pj, sorted by (pi, pj); otherwise each pair once in runs of one pi (the
     right-hand sides' loops want no more), in no particular order: that skips a sort by particle
@@ -108,7 +94,6 @@ def _cell_pairs(x, y, Lx, Ly, radius, ymax, needed, canonical, work):
     if work.size < size:
         return np.empty(0, np.int32), np.empty(0, np.int32), size
     r2max = radius * radius
-    y2max = ymax * ymax
     ends = np.empty(n, np.int64)  # slot s's partners: work[ends[s - 1]:ends[s]] (from slots t > s)
     k = 0
     for c in range(ncx * ncy):
@@ -124,7 +109,7 @@ def _cell_pairs(x, y, Lx, Ly, radius, ymax, needed, canonical, work):
                     work[k] = order[t]
                     # One conversion of the conditions' conjunction: a product of booleans compiles
                     # to a loop half as fast.
-                    k += np.int64((ddx * ddx + ddy * ddy < r2max) & (ddy * ddy < y2max) & (kq | keep[t]))
+                    k += np.int64((ddx * ddx + ddy * ddy < r2max) & (kq | keep[t]))
             ends[s] = k
     pi = np.empty(k, np.int32)
     if not canonical:
@@ -166,23 +151,22 @@ def _cell_pairs(x, y, Lx, Ly, radius, ymax, needed, canonical, work):
     return pi, pj, 0
 
 
-def periodic_pairs(x, y, Lx, radius, needed=None, ymax=np.inf, Ly=np.inf):
+def periodic_pairs(x, y, Lx, radius, needed=None, Ly=np.inf):
     """(pi, pj): every unordered pair with minimum-image distance < radius, pi < pj (int32, sorted
     by (pi, pj)); x periodic with period Lx, y with period Ly (inf: not periodic). Periodic
-    coordinates may lie outside [0, L) (they are wrapped). Only pairs with |y_i - y_j| < ymax, and
-    (``needed``: bool per particle) with at least one needed particle. Lx (and a finite Ly) >= 3
-    radius."""
+    coordinates may lie outside [0, L) (they are wrapped). Only pairs (``needed``: bool per
+    particle) with at least one needed particle. Lx (and a finite Ly) >= 3 radius."""
     if needed is None:
         needed = np.ones(x.size, np.bool_)
-    return _pairs_with(x, y, Lx, radius, needed, ymax, np.empty(0, np.int32), Ly)[:2]
+    return _pairs_with(x, y, Lx, radius, needed, np.empty(0, np.int32), Ly)[:2]
 
 
-def _pairs_with(x, y, Lx, radius, needed, ymax, work, Ly=np.inf, canonical=True):
+def _pairs_with(x, y, Lx, radius, needed, work, Ly=np.inf, canonical=True):
     """``periodic_pairs`` with a scratch buffer: (pi, pj, work), work grown if it was too short;
     ``canonical`` as ``_cell_pairs``'s."""
     _check_periods(Lx, Ly, radius)
     args = (np.ascontiguousarray(x, float), np.ascontiguousarray(y, float), float(Lx), float(Ly),
-            float(radius), float(ymax), np.ascontiguousarray(needed, np.bool_), bool(canonical))
+            float(radius), np.ascontiguousarray(needed, np.bool_), bool(canonical))
     pi, pj, wanted = _cell_pairs(*args, work)
     if wanted:
         work = np.empty(int(1.25 * wanted), np.int32)
@@ -195,59 +179,6 @@ def _check_periods(Lx, Ly, radius):
     for name, period in (("Lx", Lx), ("Ly", Ly)):
         if period < 3.0 * radius:
             raise ValueError(f"{name} = {period} < 3 x the search radius {radius}: too few cells across")
-
-
-class VerletList:
-    """The pairs within ``reach`` of moving particles, from a list within reach + skin rebuilt only
-    when asked for a time outside its window (module doc).
-
-    ``skin``: cm (default DEFAULT_SKIN * reach). ``needed``: as in ``periodic_pairs`` (e.g. the
-    evolving particles: pairs of two held ones are never used). ``interval``: override of the
-    validity interval skin / (rate reach), for checks only (a too long one misses pairs).
-    ``pairs(t)`` returns (pi, pj), each unordered pair once, pi < pj, int32, sorted by (pi, pj),
-    valid at t: it contains every pair closer than reach at t, and more: all pairs closer than
-    reach + skin at t_b with |y_i - y_j| < reach (the others can never come within reach).
-    """
-
-    def __init__(self, motion, reach, skin=None, needed=None, interval=None):
-        self.motion = motion
-        self.reach = float(reach)
-        self.skin = DEFAULT_SKIN * self.reach if skin is None else float(skin)
-        self.needed = None if needed is None else np.asarray(needed, np.bool_)
-        rate = motion.rate
-        if interval is None:
-            interval = np.inf if rate == 0.0 else self.skin / (rate * self.reach)
-        self.interval = float(interval)
-        self.rebuilds = 0
-        self.built_at = None
-        self._pairs = None
-        self._work = np.empty(0, np.int32)
-        # Positions carry round-off (x0 + u t, the wrap): search a hair wider than reach + skin.
-        self.radius = (self.reach + self.skin) * (1.0 + 1e-12)
-        if motion.Lx < 3.0 * self.radius:
-            raise ValueError(f"Lx = {motion.Lx} < 3 x (reach + skin): too few cells across")
-
-    def valid(self, t):
-        return self.built_at is not None and abs(t - self.built_at) <= self.interval
-
-    def pairs(self, t):
-        if not self.valid(t):
-            # Centred ahead, so that the window [t - 1e-6 interval, t + 1.999999 interval] serves
-            # a forward run; the margin keeps t itself inside when a caller recomputes it with
-            # round-off (s dt + dt against (s + 1) dt).
-            self.rebuild(t + (self.interval * (1.0 - 1e-6) if np.isfinite(self.interval) else 0.0))
-        return self._pairs
-
-    def rebuild(self, t_b):
-        """Build the list at the positions of time t_b (usually called by ``pairs``)."""
-        x, y = self.motion.positions(t_b)
-        # y never changes: a pair |y_i - y_j| >= reach apart never comes within reach (module doc).
-        needed = np.ones(x.size, np.bool_) if self.needed is None else self.needed
-        pi, pj, self._work = _pairs_with(x, y, self.motion.Lx, self.radius, needed, self.reach,
-                                         self._work)
-        self._pairs = (pi, pj)
-        self.built_at = float(t_b)
-        self.rebuilds += 1
 
 
 class DisplacementList:
@@ -287,7 +218,7 @@ class DisplacementList:
     def rebuild(self, x, y):
         """Build the list at the positions (x, y) (usually called by ``pairs``)."""
         needed = np.ones(x.size, np.bool_) if self.needed is None else self.needed
-        pi, pj, self._work = _pairs_with(x, y, self.Lx, self.radius, needed, np.inf, self._work, self.Ly,
+        pi, pj, self._work = _pairs_with(x, y, self.Lx, self.radius, needed, self._work, self.Ly,
                                          canonical=False)
         self._pairs = (pi, pj)
         self._built = (np.array(x, dtype=float), np.array(y, dtype=float))

@@ -89,18 +89,7 @@ def particle_heat(motion, p, held, case):
     needed[p.evolving] = True
     pairs = neighbour_lists.DisplacementList(KERNELS[case.kernel].support(case.h), None, *motion.period, needed)
     return heat.MovingHeat(p.motion, p.evolving, held, case.laplacian, case.kernel, case.h, p.volume, case.alpha,
-                           verlet=_AtTime(p.motion, pairs))
-
-
-class _AtTime:
-    """A displacement list asked by time, as ``heat.MovingHeat`` asks: the pairs at the closed-form
-    positions of time t."""
-
-    def __init__(self, motion, pairs):
-        self.motion, self.pairs_at = motion, pairs
-
-    def pairs(self, t):
-        return self.pairs_at.pairs(*self.motion.positions(t))
+                           neighbours=pairs)
 
 
 @functools.lru_cache(maxsize=None)

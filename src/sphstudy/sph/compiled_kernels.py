@@ -18,7 +18,7 @@ _CUBIC, _WENDLAND = KERNEL_FLAGS["cubic_spline"], KERNEL_FLAGS["wendland_c2"]  #
 
 
 # Branch-free: the pair loops evaluate them on every listed pair, and a branch on r < support
-# mispredicts on about half of a Verlet list's pairs. Beyond the support every term is an exact
+# mispredicts on about half of a skinned neighbour list's pairs. Beyond the support every term is an exact
 # 0.0, so such pairs add exactly nothing.
 @njit(cache=True, inline="always")
 def shape_of(flag, R):
