@@ -1,10 +1,10 @@
 """The motions of moving particles and their periodic box: positions in closed form
 (``ShearMotion``: plane Couette flow's rows, each at its own speed along x) or a velocity field whose
 positions the integrator carries (``taylor_green``: the cellular flow), and the box's wrap
-(``wrap_into``) and minimum image (``_nearest``).
+(``wrap_into``, ``wrapped``) and minimum images (``nearest_image``, ``pair_offset``).
 
 Periods: Lx, and Ly for y (``np.inf``: not periodic, as in the channel). Offsets are minimum images
-(``_nearest``), which need the particles in the box or at most a quarter period outside it; the
+(``nearest_image``), which need the particles in the box or at most a quarter period outside it; the
 neighbour searches and ``heat.FlowHeat`` wrap the positions into it first.
 """
 import math
@@ -40,7 +40,7 @@ class ShearMotion:
 
 
 @njit(cache=True, inline="always")
-def _wrapped(v, L):
+def wrapped(v, L):
     """v wrapped into [0, L) (the period L); v itself when it lies there."""
     if 0.0 <= v < L:
         return v
@@ -51,7 +51,7 @@ def _wrapped(v, L):
 @njit(cache=True)
 def _advance(x0, u, t, Lx, x):
     for p in range(x0.size):
-        x[p] = _wrapped(x0[p] + u[p] * t, Lx)
+        x[p] = wrapped(x0[p] + u[p] * t, Lx)
     return x
 
 
@@ -59,14 +59,14 @@ def _advance(x0, u, t, Lx, x):
 def wrap_into(v, L, out):
     """out = v wrapped into [0, L) (no allocation: positions an integrator carried past the box).
     Copied when all lie inside, as they mostly do: in one loop the compiler evaluates the modulo of
-    ``_wrapped`` for every entry (it vectorises both branches), twenty times the copy's cost."""
+    ``wrapped`` for every entry (it vectorises both branches), twenty times the copy's cost."""
     outside = False
     for p in range(v.size):
         out[p] = v[p]
         outside |= (v[p] < 0.0) | (v[p] >= L)
     if outside:
         for p in range(v.size):
-            out[p] = _wrapped(v[p], L)
+            out[p] = wrapped(v[p], L)
     return out
 
 
@@ -88,7 +88,7 @@ def taylor_green(x, y, U0, L, u, v):
 
 
 @njit(cache=True, inline="always")
-def _nearest(d, L):
+def nearest_image(d, L):
     """d shifted by the period L towards 0 when |d| > L / 2: the minimum image of an offset
     |d| < 3 L / 2 (of particles in the box, or at most L / 4 outside it). L = inf: d (not periodic)."""
     if d > 0.5 * L:
@@ -96,3 +96,9 @@ def _nearest(d, L):
     elif d < -0.5 * L:
         d += L
     return d
+
+
+@njit(cache=True, inline="always")
+def pair_offset(x, y, i, j, Lx, Ly):
+    """x_j - x_i and y_j - y_i, minimum images (periods Lx, Ly >= 2 x the reach; inf: none)."""
+    return nearest_image(x[j] - x[i], Lx), nearest_image(y[j] - y[i], Ly)

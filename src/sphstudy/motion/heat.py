@@ -31,14 +31,8 @@ from ..common import jit_cache  # noqa: F401  (first: sets numba's cache folder 
 from ..sph.compiled_kernels import kernel_norm, shape_of, slope_of
 from ..sph.kernels import SUPPORT_FACTORS, flag_of
 from ..sph.compiled_moments import scaled_cholesky
-from .flows import _nearest, taylor_green, wrap_into
+from .flows import pair_offset, taylor_green, wrap_into
 from .neighbour_lists import DisplacementList
-
-
-@njit(cache=True, inline="always")
-def _offset(x, y, i, j, Lx, Ly):
-    """x_j - x_i and y_j - y_i, minimum images (periods Lx, Ly >= 2 x the reach; inf: none)."""
-    return _nearest(x[j] - x[i], Lx), _nearest(y[j] - y[i], Ly)
 
 
 @njit(cache=True, inline="always")
@@ -76,7 +70,7 @@ def brookshaw_rhs(x, y, T, pi, pj, kernel, h, volume, alpha, Lx, evolving, out, 
             acc[current] += own
             current = i
             own = 0.0
-        ddx, ddy = _offset(x, y, i, j, Lx, Ly)
+        ddx, ddy = pair_offset(x, y, i, j, Lx, Ly)
         term = _brookshaw_weight(kernel, ddx * ddx + ddy * ddy, s2, c, inv_h) * (T[i] - T[j])
         own += term
         acc[j] -= term
@@ -97,7 +91,7 @@ def brookshaw_weights(x, y, pi, pj, kernel, h, volume, alpha, Lx, Ly):
     K = np.empty(pi.size)
     r2 = np.empty(pi.size)
     for k in range(pi.size):
-        ddx, ddy = _offset(x, y, pi[k], pj[k], Lx, Ly)
+        ddx, ddy = pair_offset(x, y, pi[k], pj[k], Lx, Ly)
         r2[k] = ddx * ddx + ddy * ddy
         K[k] = _brookshaw_weight(kernel, r2[k], s2, c, inv_h)
     return K, r2
@@ -155,7 +149,7 @@ def _pair_moments(x, y, pi, pj, kernel, h, volume, Lx, Ly, slot, ne):
     for k in range(pi.size):
         i = pi[k]
         j = pj[k]
-        ddx, ddy = _offset(x, y, i, j, Lx, Ly)
+        ddx, ddy = pair_offset(x, y, i, j, Lx, Ly)
         r2 = ddx * ddx + ddy * ddy
         if r2 < s2 and (slot[i] < ne or slot[j] < ne):
             a = ddx * inv_h

@@ -20,7 +20,7 @@ from numba import njit
 
 from ..common import jit_cache  # noqa: F401  (first: sets numba's cache folder before any @njit)
 from ..sph.neighbours import bin_points
-from .flows import _nearest, wrap_into
+from .flows import nearest_image, wrap_into
 
 DEFAULT_SKIN = 0.4  # skin / reach
 
@@ -104,8 +104,8 @@ def _cell_pairs(x, y, Lx, Ly, radius, needed, canonical, work):
             kq = keep[s]
             for e in range(nruns):
                 for t in range(max(runs[e, 0], s + 1), runs[e, 1]):
-                    ddx = _nearest(xq - xs[t], Lx)
-                    ddy = _nearest(yq - ys[t], Ly)
+                    ddx = nearest_image(xq - xs[t], Lx)
+                    ddy = nearest_image(yq - ys[t], Ly)
                     work[k] = order[t]
                     # One conversion of the conditions' conjunction: a product of booleans compiles
                     # to a loop half as fast.
@@ -230,7 +230,7 @@ def _largest_displacement(x, y, x0, y0, Lx, Ly):
     """max_p |(x_p, y_p) - (x0_p, y0_p)| (cm), minimum image in each periodic direction."""
     largest = 0.0
     for p in range(x.size):
-        ddx = _nearest(x[p] - x0[p], Lx)
-        ddy = _nearest(y[p] - y0[p], Ly)
+        ddx = nearest_image(x[p] - x0[p], Lx)
+        ddy = nearest_image(y[p] - y0[p], Ly)
         largest = max(largest, ddx * ddx + ddy * ddy)
     return math.sqrt(largest)

@@ -65,8 +65,7 @@ from numba import njit
 from ..common import jit_cache  # noqa: F401  (first: sets numba's cache folder before any @njit)
 from ..sph.compiled_kernels import kernel_norm, slope_of
 from ..sph.kernels import SUPPORT_FACTORS
-from .flows import _nearest, _wrapped
-from .heat import _offset
+from .flows import nearest_image, pair_offset, wrapped
 
 PLAIN, NORMALISED, LABEL = 0, 1, 2
 REMESH_SCHEMES = {"plain": PLAIN, "normalised": NORMALISED, "label": LABEL}
@@ -185,8 +184,8 @@ def _invert(x, y, L, n, xn, yn, a, b, wx, wy, dwx, dwy, column, row):
             sx = sxa = sy = sya = 0.0
             for ii in range(4):
                 p = row[jj] * n + column[ii]
-                ox = _nearest(x[p] - xn, L)
-                oy = _nearest(y[p] - yn, L)
+                ox = nearest_image(x[p] - xn, L)
+                oy = nearest_image(y[p] - yn, L)
                 sx += wx[ii] * ox
                 sxa += dwx[ii] * ox
                 sy += wx[ii] * oy
@@ -372,7 +371,7 @@ def _pair_sums(x, y, T, pi, pj, kernel, h, volume, L, sums):
             _add(sums, current, cx, cy, bxx, bxy, byy, rx, ry)
             current = i
             cx = cy = bxx = bxy = byy = rx = ry = 0.0
-        ddx, ddy = _offset(x, y, i, j, L, L)
+        ddx, ddy = pair_offset(x, y, i, j, L, L)
         r2 = ddx * ddx + ddy * ddy
         if 0.0 < r2 < s2:
             r = math.sqrt(r2)
@@ -456,8 +455,8 @@ def _shift(x, y, T, sums, D, largest, L, x_new, y_new, T_new):
                 sx *= largest / size
                 sy *= largest / size
         T_new[i] = T[i] + sx * gx + sy * gy
-        x_new[i] = _wrapped(x[i] + sx, L)
-        y_new[i] = _wrapped(y[i] + sy, L)
+        x_new[i] = wrapped(x[i] + sx, L)
+        y_new[i] = wrapped(y[i] + sy, L)
 
 
 def _sums(x, y, T, pi, pj, kernel_flag, h, volume, L):
