@@ -246,7 +246,7 @@ def _figures(args):
     names = PAPER_FIGURES if args.only is None else args.only
     check_folder("-o", args.output)
     if args.refined is not None:
-        problem = _refined_problem(args.refined)
+        problem = refine_optimum.csv_problem(args.refined)
         if problem:
             print(f"sphstudy figures: --refined {args.refined}: {problem}", file=sys.stderr)
             return 2
@@ -259,25 +259,6 @@ def _figures(args):
                  [args.output])
     for path in written:
         print(f"written {path}")
-
-
-def _refined_problem(path):
-    """Why ``path`` is not the CSV of ``sphstudy optimise`` (None if it is one)."""
-    import pandas as pd
-
-    if not Path(path).is_file():
-        return "no such file (the CSV of sphstudy optimise)"
-    try:
-        frame = pd.read_csv(path)
-    except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError, ValueError) as error:
-        return f"not a readable CSV ({str(error).splitlines()[0] if str(error) else 'empty'})"
-    missing = [c for c in refine_optimum.COLUMNS if c not in frame.columns]
-    if missing:
-        return (f"not the CSV of sphstudy optimise (no column {', '.join(missing)}); "
-                "give the h_opt.csv it writes")
-    if not len(frame):
-        return "no rows (no refined optimum in it); rerun sphstudy optimise"
-    return None
 
 
 def _add_study_commands(sub):

@@ -15,6 +15,7 @@ Both stop once h/dx is known to ``xtol`` (default 1e-4).
 import math
 import sys
 from functools import partial
+from pathlib import Path
 
 import numpy as np
 
@@ -137,6 +138,26 @@ def optimise(table, xtol=XTOL, jobs=1):
     others = [d for d in table.case.dims if d != "h_over_dx"]
     frame = pd.DataFrame(rows, columns=[*others, *COLUMNS])
     return frame.sort_values([*others, "kind", "h_over_dx"], kind="stable").reset_index(drop=True)
+
+
+def csv_problem(path):
+    """Why ``path`` is not the CSV ``optimise`` writes (None if it is one): for ``sphstudy figures
+    --refined``, which draws its rows."""
+    import pandas as pd  # here: the sphstudy command imports this module, a run needs no pandas
+
+    if not Path(path).is_file():
+        return "no such file (the CSV of sphstudy optimise)"
+    try:
+        frame = pd.read_csv(path)
+    except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError, ValueError) as error:
+        return f"not a readable CSV ({str(error).splitlines()[0] if str(error) else 'empty'})"
+    missing = [c for c in COLUMNS if c not in frame.columns]
+    if missing:
+        return (f"not the CSV of sphstudy optimise (no column {', '.join(missing)}); "
+                "give the h_opt.csv it writes")
+    if not len(frame):
+        return "no rows (no refined optimum in it); rerun sphstudy optimise"
+    return None
 
 
 def add_command(sub):
