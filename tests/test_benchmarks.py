@@ -35,6 +35,8 @@ FINDINGS = ["lattice_factor", "optimum", "fd_vs_sph", "kernels", "varying_h_untu
 # those that start processes (a dgemm child, busy processes beside, snakemake) are marked so.
 RUNS = [
     pytest.param("couette_exact", [], {"couette_exact.md": 9}, id="couette_exact"),
+    pytest.param("compile_cost", [], {"compile_cost.md": 10}, marks=[pytest.mark.slow, pytest.mark.process],
+                 id="compile_cost"),
     pytest.param("findings", ["--only", "lattice_factor"], {"lattice_factor.md": 14}, id="findings-formula"),
     pytest.param("solver_speed", [], {"solver_speed.md": ("ours (stencil + CSR, numba):", "scipy.sparse CSR loop:",
                                                          "operator build", "interactions per second")},

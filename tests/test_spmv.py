@@ -1,9 +1,5 @@
 """The split product of ``spmv`` against scipy's A @ u + b: lattices of every shape, no shared stencil,
-one thread against two, and numba's cache of the threaded product."""
-import os
-import subprocess
-import sys
-
+one thread against two (numba's cache of the threaded product: tests/test_compile_cost.py)."""
 import numba
 import numpy as np
 import pytest
@@ -117,28 +113,3 @@ def test_two_threads_give_the_one_thread_product(jitter):
     scale = np.abs(op.A.data).max() * np.abs(u).max()
     np.testing.assert_allclose(two, one, rtol=0, atol=1e-12 * scale)
     np.testing.assert_allclose(two, op.A @ u + op.b, rtol=0, atol=1e-12 * scale)
-
-
-@pytest.mark.slow
-def test_cached_callers_of_the_threaded_product_load_in_a_fresh_process(tmp_path):
-    """The order that crashed numba (#9938): the product cached first, then an integrator compiled
-    on top of it, then that integrator loaded from the cache by a third process."""
-    product_only = ("import numpy as np, sphstudy\n"
-                    "from sphstudy.sph import spmv\n"
-                    "from sphstudy.running.fixed_problem import build\n"
-                    "op = build(sphstudy.Case(n=11))[2]\n"
-                    "u = np.ones(op.A.shape[0])\n"
-                    "spmv.apply(op.parts, op.b, u, np.empty_like(u))\n")
-    stepping = ("import numpy as np, sphstudy\n"
-                "from sphstudy.stepping import integrators, loops\n"
-                "from sphstudy.running.fixed_problem import build\n"
-                "op = build(sphstudy.Case(n=11))[2]\n"
-                "integrators.integrate('euler', op, np.ones(op.A.shape[0]), 1e-4, [3])\n"
-                "print(sum(loops.euler.stats.cache_hits.values()))\n")
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
-    hits = []
-    for script in (product_only, stepping, stepping):
-        result = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True)
-        assert result.returncode == 0, result.stderr[-2000:]
-        hits.append(result.stdout.strip())
-    assert hits[1:] == ["0", "1"]  # compiled, then loaded from the cache

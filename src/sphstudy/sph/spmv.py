@@ -6,7 +6,8 @@ reading only columns inside the matrix. What S gets wrong near the walls (offset
 a lattice row, weights changed by edge particles and ghosts) is the small sparse correction
 C = A - S, added through CSR over the rows that need it. For an irregular layout no stencil pays,
 the span is empty and C = A. ``plan(A)`` finds the split once per case; ``apply`` is the hot loop.
-Large products are cut into blocks of rows that numba shares among its threads (``--threads``).
+Large products are cut into blocks of rows that numba shares among its threads (``--threads``);
+the plan says which, so that a small case never compiles the threaded loop.
 """
 from typing import NamedTuple
 
@@ -26,7 +27,8 @@ _PASS_COST = 10.0
 # The stencil loop takes offsets eight at a time: fewer passes over the output.
 _UNROLL = 8
 # From this many rows on, the product is cut into blocks shared among numba's threads; below it a
-# fork/join costs more than it saves. Blocks hold at most _BLOCK_ROWS rows.
+# fork/join costs more than it saves. Blocks hold at most _BLOCK_ROWS rows, and there are a power of
+# two of them, so that 2, 4, 8 ... threads get equal shares.
 _THREADED_ROWS = 20_000
 _BLOCK_ROWS = 8192
 
@@ -44,7 +46,9 @@ class Plan(NamedTuple):
     """A split into stencil and correction (numba takes it as one argument). For first <= i < last
     the stencil adds sum_o weights[o] u[i + offsets[o]] over the offsets with 0 <= i + offsets[o]
     < N (offsets padded to a multiple of _UNROLL); the CSR matrix (indptr, indices, data) then adds
-    the correction to the listed ``rows``."""
+    the correction to the listed ``rows``. ``blocks``: None for a product on the calling thread,
+    else the number of blocks of rows shared among numba's threads (a different numba type: each
+    case compiles only the loop it runs)."""
 
     first: int
     last: int
@@ -54,6 +58,7 @@ class Plan(NamedTuple):
     indptr: np.ndarray  # uint64
     indices: np.ndarray  # uint32
     data: np.ndarray
+    blocks: int | None
 
 
 def plan(A):
@@ -87,9 +92,14 @@ def plan(A):
     rows = np.flatnonzero(np.diff(rest.indptr))
     rest = rest[rows]
     rest.sort_indices()
+    blocks = None
+    if n >= _THREADED_ROWS:
+        blocks = 1
+        while blocks * _BLOCK_ROWS < n:
+            blocks *= 2
     # Unsigned indices: numba then emits no negative-index wraparound in the gathers.
     return Plan(first, last, offsets, weights, rows.astype(np.uint64), rest.indptr.astype(np.uint64),
-                rest.indices.astype(np.uint32), rest.data.copy())
+                rest.indices.astype(np.uint32), rest.data.copy(), blocks)
 
 
 @njit(cache=True, fastmath={"contract"})  # FMA only: no assumptions on NaN / inf
@@ -125,10 +135,24 @@ def _stencil(first, last, offsets, weights, u, out, start, stop):
             _add_offset(out, u, weights[q], offsets[q], max(hi, valid_lo), valid_hi)
 
 
+@njit(cache=True)
+def _first_at_least(rows, row):
+    """The first r with rows[r] >= row (``rows`` ascending, uint64; ``row`` >= 0): np.searchsorted,
+    which would also compile its comparisons of floats and complex numbers."""
+    lo, hi, key = 0, rows.size, np.uint64(row)
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if rows[mid] < key:
+            lo = mid + 1
+        else:
+            hi = mid
+    return np.uint64(lo)
+
+
 @njit(cache=True, fastmath={"contract", "reassoc"})  # reassoc: each row's sum vectorises (gathers)
 def _correction(rows, indptr, indices, data, u, out, start, stop):
     """out[rows[r]] += sum_k data[k] u[indices[k]] (CSR) for the listed rows in [start, stop)."""
-    for r in range(np.uint64(np.searchsorted(rows, start)), np.uint64(np.searchsorted(rows, stop))):
+    for r in range(_first_at_least(rows, start), _first_at_least(rows, stop)):
         s = 0.0
         for k in range(indptr[r], indptr[r + 1]):
             s += data[k] * u[indices[k]]
@@ -146,21 +170,25 @@ def _rows(parts, b, u, out, start, stop):
 
 
 @njit(cache=True, parallel=True)
-def _apply_threaded(parts, b, u, out):
-    """``apply`` over equal blocks of rows shared among numba's threads; a power of two of them, so
-    that 2, 4, 8 ... threads get equal shares."""
-    n, blocks = u.size, 1
-    while blocks * _BLOCK_ROWS < n:
-        blocks *= 2
+def _apply_threaded(parts, b, u, out, blocks):
+    """``apply`` over ``blocks`` equal blocks of rows shared among numba's threads."""
+    n = u.size
     for block in prange(blocks):
         _rows(parts, b, u, out, n * block // blocks, n * (block + 1) // blocks)
+
+
+@njit(cache=True)
+def _apply_blocks(parts, b, u, out, blocks):
+    """``apply`` for ``parts.blocks``: an argument, so that numba drops the branch its type (None
+    or int) rules out before compiling it (parallel code is slow to compile)."""
+    if blocks is None:
+        _rows(parts, b, u, out, np.int64(0), u.size)  # not a literal 0, which numba compiles apart
+    else:
+        _apply_threaded(parts, b, u, out, blocks)
 
 
 @njit(cache=True)
 def apply(parts, b, u, out):
     """out = A u + b for the ``Plan`` ``parts`` of A; large matrices go through the
     threaded loop, which runs on as many threads as numba is set to."""
-    if u.size >= _THREADED_ROWS:
-        _apply_threaded(parts, b, u, out)
-    else:
-        _rows(parts, b, u, out, 0, u.size)
+    _apply_blocks(parts, b, u, out, parts.blocks)

@@ -59,7 +59,8 @@ def observe(u, step, out_steps, snapshots, k_out, lo, hi, tolerance, worst):
         if excess > tolerance:
             return k_out, worst, True
     if step == out_steps[k_out]:
-        snapshots[k_out] = u
+        for i in range(u.size):  # a loop: a row assignment compiles numba's shape-error message
+            snapshots[k_out, i] = u[i]
         k_out += 1
     return k_out, worst, False
 
