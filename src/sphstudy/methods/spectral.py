@@ -150,11 +150,13 @@ def _lawson_rk4(C, ex, ey, ex_half, ey_half, dt, rate, steps, w_a, w_b, acc):
     """``steps`` steps of IF-RK4 (Lawson) in place on C (``_stage``); w_a, w_b, acc are work
     arrays of C's shape whose Nyquist row and column are zero."""
     a = np.zeros(C.shape[1], dtype=np.complex128)
+    # The stages as int64 variables: literal 0..3 would compile _stage once per literal.
+    first, second, third, fourth = np.int64(0), np.int64(1), np.int64(2), np.int64(3)
     for _ in range(steps):
-        _stage(C, C, acc, w_a, ex, ey, ex_half, ey_half, dt, rate, 0, a)
-        _stage(w_a, C, acc, w_b, ex, ey, ex_half, ey_half, dt, rate, 1, a)
-        _stage(w_b, C, acc, w_a, ex, ey, ex_half, ey_half, dt, rate, 2, a)
-        _stage(w_a, C, acc, w_b, ex, ey, ex_half, ey_half, dt, rate, 3, a)
+        _stage(C, C, acc, w_a, ex, ey, ex_half, ey_half, dt, rate, first, a)
+        _stage(w_a, C, acc, w_b, ex, ey, ex_half, ey_half, dt, rate, second, a)
+        _stage(w_b, C, acc, w_a, ex, ey, ex_half, ey_half, dt, rate, third, a)
+        _stage(w_a, C, acc, w_b, ex, ey, ex_half, ey_half, dt, rate, fourth, a)
 
 
 def advection_term(C, L, U0):

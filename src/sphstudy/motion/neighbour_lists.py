@@ -74,9 +74,11 @@ def _cell_pairs(x, y, Lx, Ly, radius, needed, canonical, work):
         y0, ncy = 0.0, int(m * Ly / radius)
         wy = Ly / ncy
     else:
-        y0 = yw.min()
+        y0, y1 = np.inf, -np.inf  # a loop: an array's min() and max() compile numpy's NaN handling
+        for p in range(n):
+            y0, y1 = min(y0, yw[p]), max(y1, yw[p])
         wy = radius / m
-        ncy = max(1, int(math.ceil((yw.max() - y0) / wy)))
+        ncy = max(1, int(math.ceil((y1 - y0) / wy)))
     order, start = bin_points(xw, yw, 0.0, y0, Lx / ncx, wy, ncx, ncy)
     xs = np.empty(n)  # positions in cell order: the inner loop reads them contiguously
     ys = np.empty(n)
