@@ -140,6 +140,20 @@ def case_seconds(folder):
     return runs["solve_seconds"].sum(), whole, len(runs)
 
 
+def slurm_probe():
+    """Seconds of `scontrol show config`, which the SLURM executor plugin runs whenever snakemake
+    starts (its help text's default status command): a SLURM client without a controller waits
+    its timeout; None where no SLURM client is installed (nothing is waited for)."""
+    if shutil.which("scontrol") is None:
+        return None
+    start = time.perf_counter()
+    try:
+        subprocess.run(["scontrol", "show", "config"], capture_output=True, timeout=15)
+    except subprocess.TimeoutExpired:
+        pass
+    return time.perf_counter() - start
+
+
 def describe(values):
     return f"{statistics.median(values):.1f} s (runs: {', '.join(f'{v:.1f}' for v in values)})"
 
@@ -161,6 +175,7 @@ def main(argv=None):
         base = scratch / "baseline"
         git("worktree", "add", "--detach", str(base), args.baseline)
     load = [os.getloadavg()[0]]
+    probe = slurm_probe()
     try:
         times = {"batches": [], "baseline": [], "cold": [], "warm": []}
         for name, tree in (("batches", ROOT), ("baseline", base)):  # fill each tree's numba cache
@@ -232,6 +247,11 @@ def main(argv=None):
         "",
         "Planning and gathering (one run each, every step a fresh process; `import`: the module's, "
         "then the call; the last load average above is after these):",
+        "",
+        "Every snakemake start (each study run above included) waits for the SLURM executor plugin's "
+        "`scontrol show config`: " + ("no SLURM client here, no wait." if probe is None else
+                                      f"{probe:.1f} s here (a SLURM client whose controller does not "
+                                      "answer waits its timeout)."),
         "",
         "| study | cases | `snakemake -n` | import sphstudy.study.configs | load_study | import sphstudy.study.table "
         "| load_runs | load_table |",
