@@ -118,9 +118,9 @@ def listed_against_fresh(neighbours, sc, T):
 def test_the_displacement_list_misses_no_pair_of_the_sheared_channel_and_a_lax_threshold_is_caught():
     """The general path's list (``MovingHeat``'s) follows the channel's shear by displacements
     alone: the pairs within the support and the right-hand side at every RK4 stage to strain 3 are
-    those of a list rebuilt at that stage, with a rebuild only now and then (the rule bounds the
-    fastest particle's displacement, not the neighbours' relative one: several times more rebuilds
-    than shear alone would need); a list never rebuilt misses pairs, and the comparison sees it."""
+    those of a list rebuilt at that stage, with fewer rebuilds than stages (the rule bounds the
+    fastest particle's displacement, not the neighbours' relative one: more rebuilds than shear
+    alone would need); a list never rebuilt misses pairs, and the comparison sees it."""
     sc = scene()
     T = np.random.default_rng(3).uniform(0.0, 1.0, sc.motion.x0.size)
     needed = np.zeros(T.size, bool)
