@@ -160,7 +160,7 @@ def measure_size(n, steps, repeats, two_threads):
     row["jittered_nnz"] = jittered.A.nnz
     row["ours_jittered"] = best_of(repeats, ours_jittered) / steps
     row["scipy_jittered"] = best_of(repeats, scipy_jittered) / steps
-    first, last, offsets, _, rows, _, indices, _ = op.parts
+    first, last, rows, indices = op.parts.first, op.parts.last, op.parts.rows, op.parts.indices
     # The product's compulsory traffic: read u and b, write f once each, plus the CSR correction
     # (value, column) and its rows (row, pointer); the stencil's shifted reads of u hit cache.
     row["product_bytes"] = 24 * N + 12 * indices.size + 16 * rows.size
