@@ -112,7 +112,7 @@ def main(argv=None):
                 u0, steps = np.full(op.A.shape[0], 100.0), (2_000 if args.tiny else 200_000) // n
                 warm_up("euler", op, u0, case.dt)
                 step = best_of(repeats, lambda: integrate("euler", op, u0, case.dt, [steps])) / steps
-                first, last, *_, rows, _, _, _ = op.parts
+                first, last, rows = op.parts.first, op.parts.last, op.parts.rows
                 lines.append(
                     f"| {laplacian} | {'yes' if ghost else 'no'} | {jitter:g} | {n} "
                     f"| {build_seconds:.3f} | {analyse_seconds:.2f} | {1e6 * step:.1f} | {last - first} "

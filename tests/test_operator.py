@@ -98,7 +98,7 @@ def test_cell_list_finds_the_brute_force_pairs():
 def test_stencil_split_product_equals_sparse_product(ghost):
     lat, ghosts, h = build(n=31, ghost=ghost)
     op = assemble(lat, ghosts, KERNEL, "brookshaw", h, 1.0, 0.0)
-    first, last, *_ , rows, _, _, _ = op.parts
+    first, last, rows = op.parts.first, op.parts.last, op.parts.rows
     assert last - first > 0.5 * op.A.shape[0] and rows.size < op.A.shape[0]
     u = np.random.default_rng(2).uniform(0, 100, op.A.shape[0])
     out = np.empty_like(u)
