@@ -22,8 +22,7 @@ from numba.core import caching
 # import, whose constants (kernel flags, support factors, scheme flags) numba freezes into it.
 JITTED_MODULES = ("sph/compiled_kernels.py", "sph/moment_cholesky.py", "sph/compiled_moments.py",
                   "sph/neighbours.py", "sph/spmv.py", "stepping/loops.py", "motion/advection.py",
-                  "motion/flows.py",
-                  "motion/neighbour_lists.py", "motion/heat.py", "motion/remedies.py",
+                  "motion/flows.py", "motion/neighbour_lists.py", "motion/heat.py", "motion/remedies.py",
                   "methods/spectral.py", "common/jit_cache.py", "sph/kernels.py",
                   "motion/grid_schemes.py", "methods/spectral_rules.py")
 

@@ -184,8 +184,8 @@ def _check_periods(Lx, Ly, radius):
 
 
 class DisplacementList:
-    """The pairs within ``reach`` of particles whose positions are integrated (not known in closed
-    form), from a list within reach + skin rebuilt when some particle has moved too far.
+    """The pairs within ``reach`` of moving particles, whatever moves them (integrated positions or
+    a closed form), from a list within reach + skin rebuilt when some particle has moved too far.
 
     The list holds every pair closer than reach + skin (minimum image in both periodic directions)
     at the positions of its last build. While no particle has moved more than skin / 2 since then,

@@ -80,16 +80,13 @@ def particle_heat(motion, p, held, case):
     """The right-hand side f(t, u, out) of particles ``p`` moving by a closed-form ``motion`` (a
     scene's ``Motion``): rows that move rigidly take one stencil per row (``heat.ShearedRowsHeat``,
     no neighbour list); any other motion the pairs of a list rebuilt when the particles have moved
-    far enough (``heat.MovingHeat`` over a ``neighbour_lists.DisplacementList``), which needs no
-    bound from the flow. ``held``: the temperature of every particle (the held ones' are used)."""
+    far enough (``heat.MovingHeat`` over its own ``neighbour_lists.DisplacementList``, periodic in
+    x as the particles' motion is), which needs no bound from the flow. ``held``: the temperature of
+    every particle (the held ones' are used)."""
     if motion.rigid_rows:
         return heat.ShearedRowsHeat(p.motion, p.nx, p.evolving, held, case.laplacian, case.kernel, case.h,
                                     p.volume, case.alpha)
-    needed = np.zeros(p.motion.x0.size, bool)
-    needed[p.evolving] = True
-    pairs = neighbour_lists.DisplacementList(KERNELS[case.kernel].support(case.h), None, *motion.period, needed)
-    return heat.MovingHeat(p.motion, p.evolving, held, case.laplacian, case.kernel, case.h, p.volume, case.alpha,
-                           neighbours=pairs)
+    return heat.MovingHeat(p.motion, p.evolving, held, case.laplacian, case.kernel, case.h, p.volume, case.alpha)
 
 
 @functools.lru_cache(maxsize=None)
